@@ -265,6 +265,8 @@ pub struct System {
     /// What `ElementTorques` needs to report the torque each element carries.
     pub torques: ElementTorques,
     mass_inv: DMatrix<f64>,
+    /// `t`'s nonzero entries, for the node columns of every output sample.
+    t_sparse: Sparse,
     mass_sparse: Sparse,
     stiffness_sparse: Sparse,
     damping_sparse: Sparse,
@@ -291,7 +293,13 @@ impl System {
         let mass_inv = mass.clone().cholesky().map(|c| c.inverse()).unwrap_or_else(|| DMatrix::zeros(n, n));
         let (mass_sparse, stiffness_sparse, damping_sparse) = (Sparse::new(&mass), Sparse::new(&stiffness), Sparse::new(&damping));
         let source_support = sources.iter().map(|s| (0..n).filter(|&i| s.row[i] != 0.0 || s.sensor_row[i] != 0.0).collect()).collect();
-        System { node_names, t, mass, stiffness, damping, couplings, dampers, sources, n_z, breakpoints, torques, mass_inv, mass_sparse, stiffness_sparse, damping_sparse, source_support }
+        let t_sparse = Sparse::new(&t);
+        System { node_names, t, mass, stiffness, damping, couplings, dampers, sources, n_z, breakpoints, torques, mass_inv, t_sparse, mass_sparse, stiffness_sparse, damping_sparse, source_support }
+    }
+
+    /// The node values (angles, speeds or accelerations) of reduced ones: `t`·x.
+    pub(crate) fn nodes_into(&self, x: &[f64], out: &mut [f64]) {
+        self.t_sparse.mul(x, out);
     }
 
     /// Number of generalized coordinates.

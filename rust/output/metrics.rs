@@ -169,7 +169,8 @@ struct Tracker {
 /// The streaming accumulator: a `Sink` fed the run's uniform output samples.
 pub(crate) struct Accumulator {
     tracker: Tracker,
-    /// The output columns the signals read, evaluated at each sample.
+    /// The output columns the signals read: the node speeds at every sample (the windows'
+    /// crossings read them), the rest only at samples a window may take.
     out: Outputs,
 }
 
@@ -325,6 +326,7 @@ impl Tracker {
             for i in first..=newest {
                 let p = &self.history[i];
                 if p.t >= t0 && p.t <= end {
+                    debug_assert_eq!(p.values.len(), w.running.len(), "a sample a window takes has its signal values (may_take)");
                     w.count += 1;
                     for (r, &x) in w.running.iter_mut().zip(&p.values) {
                         r.push(w.count, x);
@@ -380,18 +382,28 @@ impl Sink for Accumulator {
         false
     }
 
+    /// The signals' columns (a force evaluation where they include accelerations) are evaluated
+    /// only where a window may take the sample: the node speeds first find the edges this
+    /// sample resolves, then the samples before a window's known start and after every known
+    /// end are left out (between idle speed and the idle window of an engine start, a third
+    /// of its samples).
     fn sample(&mut self, sys: &System, s: &Sample<'_>) -> Result<(), SolverError> {
-        self.out.evaluate(sys, s)?;
-        let out = &self.out;
-        let mut point = self.tracker.recycle(out.speed.len());
-        point.speed.extend_from_slice(out.speed.as_slice());
-        point.values.extend(self.tracker.signals.iter().map(|&(q, i)| match q {
-            Quantity::Speed => out.speed[i],
-            Quantity::Accel => out.accel[i],
-            Quantity::DamperAngle => out.damper_angle[i],
-            Quantity::DamperTorque => out.damper_torque[i],
-        }));
-        self.tracker.insert(s.t, point);
+        self.out.speeds(sys, s)?;
+        let mut point = self.tracker.recycle(self.out.speed.len());
+        point.speed.extend_from_slice(self.out.speed.as_slice());
+        self.tracker.push(s.t, point);
+        if self.tracker.may_take(s.t) {
+            self.out.derived(sys, s)?;
+            let out = &self.out;
+            let newest = self.tracker.history.last_mut().expect("the sample just pushed");
+            newest.values.extend(self.tracker.signals.iter().map(|&(q, i)| match q {
+                Quantity::Speed => out.speed[i],
+                Quantity::Accel => out.accel[i],
+                Quantity::DamperAngle => out.damper_angle[i],
+                Quantity::DamperTorque => out.damper_torque[i],
+            }));
+        }
+        self.tracker.feed();
         Ok(())
     }
 }
@@ -411,12 +423,31 @@ impl Tracker {
     }
 
     /// Take one sample at time t (its node speeds and signal values filled in).
-    fn insert(&mut self, t: f64, mut point: Point) {
+    fn insert(&mut self, t: f64, point: Point) {
+        self.push(t, point);
+        self.feed();
+    }
+
+    /// Add a sample with its node speeds and find the edges it resolves; its signal values
+    /// may follow, before `feed`.
+    fn push(&mut self, t: f64, mut point: Point) {
         point.index = self.history.last().map_or(0, |p| p.index + 1);
         point.t = t;
         self.history.push(point);
         self.resolve_edges();
-        self.feed();
+    }
+
+    /// Whether some window may take the sample at t, with the edges found up to it: all but
+    /// those whose start is known and later, or whose end is known and earlier. A start still
+    /// pending may fall on this sample (or, when found at the next one, on this one again by
+    /// rounding), so it counts as open; the sample before a window that opens is taken only
+    /// if it lies inside, which it then did by this rule.
+    fn may_take(&self, t: f64) -> bool {
+        self.windows.iter().any(|w| {
+            let closed = matches!(self.edges[w.end], EdgeState::Known(t1) if t > t1);
+            let ahead = matches!(self.edges[w.start], EdgeState::Known(t0) if t < t0);
+            !(closed || ahead)
+        })
     }
 }
 
@@ -456,6 +487,46 @@ mod tests {
         assert_eq!((w[0].t0, w[0].count, w[0].signals[0].min), (1.0, 2, below));
         assert_eq!(w[1].t0, 0.5 / below);
         assert_eq!(w[1].count, 2);
+    }
+
+    /// Samples before a window's known start and after every known end are not asked for
+    /// their signal values; a pending start keeps them asked for.
+    #[test]
+    fn only_samples_a_window_may_take_need_values() {
+        let up = Edge::Crossing { node: "a".into(), level: 2.0, after: None };
+        let spec = MetricSpec {
+            windows: vec![
+                WindowSpec { name: "rise".into(), start: Edge::Time(1.0), end: up.clone(), after: None },
+                WindowSpec { name: "tail".into(), start: Edge::End { before: 2.0 }, end: Edge::End { before: 0.0 }, after: Some(up) },
+            ],
+            signals: vec![Signal { quantity: Quantity::Speed, element: "a".into() }],
+        };
+        let mut tr = Tracker::new(&["a".into()], &[], 9.0, &spec).unwrap();
+        let speed = [0.0, 0.5, 1.0, 1.5, 2.5, 3.0, 3.0, 3.0, 3.0, 3.0];
+        let mut asked = Vec::new();
+        for (k, &v) in speed.iter().enumerate() {
+            let mut point = tr.recycle(1);
+            point.speed.push(v);
+            tr.push(k as f64, point);
+            let take = tr.may_take(k as f64);
+            if take {
+                tr.history.last_mut().unwrap().values.push(v);
+            }
+            asked.push(take);
+            tr.feed();
+        }
+        // rise: t = 1 up to the crossing at t = 3.5 (found at sample 4); tail: t = 7 … 9
+        assert_eq!(asked, [false, true, true, true, false, false, false, true, true, true]);
+        let w = tr.finish().unwrap();
+        assert_eq!((w[0].t0, w[0].t1, w[0].count), (1.0, 3.5, 3));
+        assert_eq!((w[1].t0, w[1].count, w[1].signals[0].mean), (7.0, 3, 3.0));
+        // With a start still pending every sample is asked for.
+        let spec = MetricSpec { windows: vec![WindowSpec { name: "after".into(), start: Edge::Crossing { node: "a".into(), level: 2.0, after: None }, end: Edge::Time(9.0), after: None }], ..spec };
+        let mut tr = Tracker::new(&["a".into()], &[], 9.0, &spec).unwrap();
+        let mut point = tr.recycle(1);
+        point.speed.push(0.0);
+        tr.push(0.0, point);
+        assert!(tr.may_take(0.0));
     }
 
     #[test]

@@ -89,6 +89,22 @@ impl Outputs {
     /// The outputs at a sample. A state or force beyond the range of f64 is a failure in
     /// time, named by the node, damper or coupling, never a NaN in a result.
     pub(crate) fn evaluate(&mut self, sys: &System, s: &Sample<'_>) -> Result<(), SolverError> {
+        self.speeds(sys, s)?;
+        self.derived(sys, s)
+    }
+
+    /// The node speeds alone (what the metrics' crossings read at every sample), checked finite.
+    pub(crate) fn speeds(&mut self, sys: &System, s: &Sample<'_>) -> Result<(), SolverError> {
+        let n = sys.n();
+        sys.nodes_into(&s.y.as_slice()[n..2 * n], self.speed.as_mut_slice());
+        match self.speed.iter().position(|x| !x.is_finite()) {
+            Some(i) => Err(SolverError::NonFinite { t: s.t, element: sys.node_names[i].clone() }),
+            None => Ok(()),
+        }
+    }
+
+    /// Every other column the sink reads, after `speeds` at the same sample.
+    pub(crate) fn derived(&mut self, sys: &System, s: &Sample<'_>) -> Result<(), SolverError> {
         fn pick(wanted: bool, col: &[f64]) -> &[f64] {
             if wanted { col } else { &[] }
         }
@@ -96,7 +112,6 @@ impl Outputs {
         let n = sys.n();
         let p = s.y.rows(0, n);
         let v = s.y.rows(n, n);
-        sys.t.mul_to(&v, &mut self.speed);
         // The forces (and with them the sources' torques) only where a column needs them.
         if c.accel || c.rest || (c.dampers && !s.ops.stuck.is_empty()) {
             sys.forces_and_sources_into(s.t, s.y, s.mode, &mut self.forces, &mut self.scratch, &mut self.each_source);
@@ -104,7 +119,7 @@ impl Outputs {
             sys.stuck_torques_into(s.t, s.mode, s.ops, &self.forces, &mut self.stuck_tau);
         }
         if c.accel || c.rest {
-            sys.t.mul_to(&self.reduced_accel, &mut self.accel);
+            sys.nodes_into(self.reduced_accel.as_slice(), self.accel.as_mut_slice());
         }
         if c.dampers || c.rest {
             for (d, part) in sys.dampers.iter().enumerate() {
@@ -118,7 +133,7 @@ impl Outputs {
             }
         }
         if c.rest {
-            sys.t.mul_to(&p, &mut self.angle);
+            sys.nodes_into(&s.y.as_slice()[..n], self.angle.as_mut_slice());
             for (j, x) in self.friction_torque.iter_mut().enumerate() {
                 *x = -sys.coupling_torque(j, s.mode, s.ops, &self.stuck_tau, s.t);
             }
@@ -132,9 +147,8 @@ impl Outputs {
         let node = |i: usize| sys.node_names[i].clone();
         let damper = |i: usize| sys.dampers[i].name.clone();
         let coupling = |i: usize| sys.couplings[i].name.clone();
-        let columns: [(&[f64], &dyn Fn(usize) -> String); 8] = [
+        let columns: [(&[f64], &dyn Fn(usize) -> String); 7] = [
             (pick(c.rest, self.angle.as_slice()), &node),
-            (self.speed.as_slice(), &node),
             (pick(c.accel || c.rest, self.accel.as_slice()), &node),
             (pick(c.dampers || c.rest, &self.damper_angle), &damper),
             (pick(c.dampers || c.rest, &self.damper_torque), &damper),
