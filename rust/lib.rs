@@ -40,4 +40,4 @@ pub use analysis::modal::{modal, Modal, ModalState};
 pub use driveline::model::{Model, GROUND};
 pub use driveline::system::Capacity;
 pub use output::result::{Event, Trajectory, UnknownName};
-pub use solver::simulate::{simulate, Method, Options};
+pub use solver::simulate::{simulate, Method, Options, Recorded};

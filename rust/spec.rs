@@ -21,7 +21,7 @@ use crate::driveline::model::Model;
 use crate::driveline::system::{Capacity, System};
 use crate::error::ModelError;
 use crate::output::metrics::{Edge, MetricSpec, Quantity, Signal, WindowSpec};
-use crate::solver::simulate::Options;
+use crate::solver::simulate::{Options, Recorded};
 use crate::sources::engine::{EngineParams, FourStrokeEngine, HarmonicOrderEngine};
 use crate::sources::motor::{CarrierLoop, Control, Motor, SCurve};
 use crate::sources::road::{RoadLoad, RoadParams};
@@ -226,6 +226,9 @@ pub struct RunSpec {
     /// node -> (angle, speed), in the order given.
     #[serde(default)]
     pub initial: Option<IndexMap<String, (f64, f64)>>,
+    /// The output groups to record (`Recorded::NAMES`); absent: all of them.
+    #[serde(default)]
+    pub outputs: Option<Vec<String>>,
 }
 
 fn table(element: &str, name: &str, t: &[f64], y: &[f64]) -> Result<Interp, ModelError> {
@@ -374,6 +377,10 @@ impl RunSpec {
             method: match &self.method {
                 None => d.method,
                 Some(name) => name.parse()?,
+            },
+            record: match &self.outputs {
+                None => d.record,
+                Some(names) => Recorded::from_names(names)?,
             },
         })
     }

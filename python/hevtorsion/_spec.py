@@ -122,7 +122,8 @@ def _optional(param: str, value):
 
 
 def options(t_end, *, sample_rate=None, rtol=1e-6, atol=1e-9, max_step=None,
-            initial: Mapping | None = None, max_steps=1_000_000, method="esdirk32") -> dict:
+            initial: Mapping | None = None, max_steps=1_000_000, method="esdirk32",
+            outputs=None) -> dict:
     if initial is not None and not isinstance(initial, Mapping):
         raise ModelError(f"initial must be a dict of node -> (angle, speed), got {initial!r}")
     start = {}
@@ -135,9 +136,13 @@ def options(t_end, *, sample_rate=None, rtol=1e-6, atol=1e-9, max_step=None,
                 f"initial[{key!r}] must be an (angle, speed) pair, got {state!r}") from None
         start[key] = (_check.number(f"initial[{key!r}] angle", angle),
                       _check.number(f"initial[{key!r}] speed", speed))
-    return {"t_end": _check.number("t_end", t_end),
-            "rtol": _check.number("rtol", rtol), "atol": _check.number("atol", atol),
-            "max_step": _optional("max_step", max_step),
-            "sample_rate": _optional("sample_rate", sample_rate),
-            "max_steps": _check.count("max_steps", max_steps, minimum=1), "initial": start,
-            "method": method}
+    out = {"t_end": _check.number("t_end", t_end),
+           "rtol": _check.number("rtol", rtol), "atol": _check.number("atol", atol),
+           "max_step": _optional("max_step", max_step),
+           "sample_rate": _optional("sample_rate", sample_rate),
+           "max_steps": _check.count("max_steps", max_steps, minimum=1), "initial": start,
+           "method": method}
+    if outputs is not None:   # absent: every group; the core checks the names
+        out["outputs"] = [_check.name(f"options.outputs[{i}]", name)
+                          for i, name in enumerate(_check.sequence("options.outputs", outputs))]
+    return out

@@ -133,13 +133,15 @@ class Scenario:
         self.atol = atol
         self.info = dict(info or {})
 
-    def run(self, **options) -> Result:
+    def run(self, *, outputs=None, **options) -> Result:
         """The model simulated to t_end from the initial state; `options` override the
-        scenario's (sample_rate, rtol, atol, max_step, max_steps)."""
+        scenario's (sample_rate, rtol, atol, max_step, max_steps) or add `Model.simulate`'s
+        (method). outputs names the groups to record (`Model.simulate`), all by default;
+        outputs=("speed",) is the cheapest run that still finds speed windows."""
         opts = dict(t_end=self.t_end, sample_rate=self.sample_rate, rtol=self.rtol, atol=self.atol,
                     initial=self.initial)
         opts.update(options)
-        return self.model.simulate(**opts)
+        return self.model.simulate(**opts, outputs=outputs)
 
     def windows(self, result: Result) -> dict[str, Window]:
         """Each window resolved on a run by the core (as `ht.sweep` resolves it): name -> the

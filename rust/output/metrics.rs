@@ -184,7 +184,7 @@ impl Accumulator {
         let dampers: Vec<String> = sys.dampers.iter().map(|d| d.name.clone()).collect();
         let tracker = Tracker::new(&sys.node_names, &dampers, last_sample_time(opts.t_end, rate), spec)?;
         let reads = |f: fn(Quantity) -> bool| tracker.signals.iter().any(|&(q, _)| f(q));
-        let columns = Columns { accel: reads(|q| q == Quantity::Accel), dampers: reads(|q| matches!(q, Quantity::DamperAngle | Quantity::DamperTorque)), rest: false };
+        let columns = Columns { accel: reads(|q| q == Quantity::Accel), dampers: reads(|q| matches!(q, Quantity::DamperAngle | Quantity::DamperTorque)), ..Columns::NONE };
         Ok(Accumulator { out: Outputs::new(sys, columns), tracker })
     }
 
@@ -214,8 +214,17 @@ pub fn evaluate(rec: &Record<'_>, spec: &MetricSpec) -> Result<Vec<WindowMetrics
     let n = rec.t.len();
     let &t_last = rec.t.last().ok_or_else(|| invalid("t", "holds no output instant".into()))?;
     let (nodes, dampers) = (rec.node_names.len(), rec.damper_names.len());
-    for (name, len, cols) in [("speed", rec.speed.len(), nodes), ("accel", rec.accel.len(), nodes), ("damper_angle", rec.damper_angle.len(), dampers), ("damper_torque", rec.damper_torque.len(), dampers)] {
-        if len != n * cols {
+    // Speeds carry the crossings; the other columns are checked where a signal reads them (a
+    // run may record speeds only).
+    let reads = |q: Quantity| spec.signals.iter().any(|s| s.quantity == q);
+    let columns = [
+        ("speed", true, rec.speed.len(), nodes),
+        ("accel", reads(Quantity::Accel), rec.accel.len(), nodes),
+        ("damper_angle", reads(Quantity::DamperAngle), rec.damper_angle.len(), dampers),
+        ("damper_torque", reads(Quantity::DamperTorque), rec.damper_torque.len(), dampers),
+    ];
+    for (name, read, len, cols) in columns {
+        if read && len != n * cols {
             return Err(invalid(name, format!("holds {len} values, not {n} instants × {cols} columns")));
         }
     }

@@ -3,6 +3,8 @@
 
 use thiserror::Error;
 
+use crate::solver::options::Recorded;
+
 /// A name a trajectory does not know, with the names it does.
 #[derive(Debug, Clone, PartialEq, Error)]
 #[error("no {kind} named {name:?}; known: {known:?}")]
@@ -66,6 +68,8 @@ pub struct Trajectory {
     pub source_torque: Vec<f64>,
     /// Shafts, gears, planetary sets, clutches and dampers in the model's order.
     pub torque_names: Vec<String>,
+    /// The output groups recorded; the columns of the others are empty.
+    pub recorded: Recorded,
     /// Torque each element carries (docs/conventions.md gives each one's sign).
     pub torque: Vec<f64>,
     pub events: Vec<Event>,

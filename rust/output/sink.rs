@@ -8,7 +8,7 @@ use crate::driveline::system::{Mode, ModeOps, System};
 use crate::error::{ModelError, SolverError};
 use crate::output::result::{Energy, Event, Stats, Trajectory};
 use crate::output::torque::ReactionWork;
-use crate::solver::simulate::Options;
+use crate::solver::simulate::{Options, Recorded};
 
 /// Largest number of output values (samples × columns) a call may produce.
 pub const MAX_OUTPUT_VALUES: f64 = 1e8;
@@ -29,16 +29,26 @@ pub(crate) struct Sample<'a> {
 /// Which output columns a sink reads beyond the node speeds (which every sink gets).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Columns {
+    pub angle: bool,
     /// Node accelerations (a force evaluation).
     pub accel: bool,
-    /// Damper wind-up and torque.
+    /// Damper wind-up, torque and limiter slip.
     pub dampers: bool,
-    /// Everything else a trajectory keeps: angles, limiter slips, coupling and source torques.
-    pub rest: bool,
+    /// The friction couplings' torques.
+    pub friction: bool,
+    /// The sources' torques (a force evaluation).
+    pub sources: bool,
 }
 
 impl Columns {
-    pub(crate) const ALL: Columns = Columns { accel: true, dampers: true, rest: true };
+    pub(crate) const NONE: Columns = Columns { angle: false, accel: false, dampers: false, friction: false, sources: false };
+
+    /// The columns a trajectory of these groups needs: the element torques are computed from
+    /// all of them.
+    pub(crate) fn of(r: Recorded) -> Columns {
+        let all = r.torques;
+        Columns { angle: r.angle || all, accel: r.accel || all, dampers: r.dampers || all, friction: r.friction || all, sources: r.source_torque || all }
+    }
 }
 
 /// Everything recorded at one output instant, computed in one place so trajectories and
@@ -97,16 +107,17 @@ impl Outputs {
         let p = s.y.rows(0, n);
         let v = s.y.rows(n, n);
         sys.t.mul_to(&v, &mut self.speed);
-        // The forces (and with them the sources' torques) only where a column needs them.
-        if c.accel || c.rest || (c.dampers && !s.ops.stuck.is_empty()) {
+        // The forces (and with them the sources' torques) only where a column needs them; a
+        // stuck coupling's torque comes from them too.
+        if c.accel || c.sources || ((c.dampers || c.friction) && !s.ops.stuck.is_empty()) {
             sys.forces_and_sources_into(s.t, s.y, s.mode, &mut self.forces, &mut self.scratch, &mut self.each_source);
             s.ops.accel.mul_to(&self.forces, &mut self.reduced_accel);
             sys.stuck_torques_into(s.t, s.mode, s.ops, &self.forces, &mut self.stuck_tau);
         }
-        if c.accel || c.rest {
+        if c.accel {
             sys.t.mul_to(&self.reduced_accel, &mut self.accel);
         }
-        if c.dampers || c.rest {
+        if c.dampers {
             for (d, part) in sys.dampers.iter().enumerate() {
                 let theta = part.g.dot(&p);
                 let rate = part.g.dot(&v);
@@ -117,11 +128,15 @@ impl Outputs {
                 self.limiter_slip[d] = part.limiter.map_or(0.0, |l| sys.couplings[l].g.dot(&p));
             }
         }
-        if c.rest {
+        if c.angle {
             sys.t.mul_to(&p, &mut self.angle);
+        }
+        if c.friction {
             for (j, x) in self.friction_torque.iter_mut().enumerate() {
                 *x = -sys.coupling_torque(j, s.mode, s.ops, &self.stuck_tau, s.t);
             }
+        }
+        if c.sources {
             self.source_torque.fill(0.0);
             for (part, &tau) in sys.sources.iter().zip(&self.each_source) {
                 self.source_torque[part.node] += tau;
@@ -133,14 +148,14 @@ impl Outputs {
         let damper = |i: usize| sys.dampers[i].name.clone();
         let coupling = |i: usize| sys.couplings[i].name.clone();
         let columns: [(&[f64], &dyn Fn(usize) -> String); 8] = [
-            (pick(c.rest, self.angle.as_slice()), &node),
+            (pick(c.angle, self.angle.as_slice()), &node),
             (self.speed.as_slice(), &node),
-            (pick(c.accel || c.rest, self.accel.as_slice()), &node),
-            (pick(c.dampers || c.rest, &self.damper_angle), &damper),
-            (pick(c.dampers || c.rest, &self.damper_torque), &damper),
-            (pick(c.dampers || c.rest, &self.limiter_slip), &damper),
-            (pick(c.rest, &self.friction_torque), &coupling),
-            (pick(c.rest, &self.source_torque), &node),
+            (pick(c.accel, self.accel.as_slice()), &node),
+            (pick(c.dampers, &self.damper_angle), &damper),
+            (pick(c.dampers, &self.damper_torque), &damper),
+            (pick(c.dampers, &self.limiter_slip), &damper),
+            (pick(c.friction, &self.friction_torque), &coupling),
+            (pick(c.sources, &self.source_torque), &node),
         ];
         let element = columns.iter().find_map(|(col, name)| col.iter().position(|x| !x.is_finite()).map(|i| name(i)));
         match element {
@@ -171,8 +186,10 @@ pub(crate) trait Sink {
     fn wants_ledger(&self) -> bool;
 }
 
-/// A sink that keeps every sample: the trajectory `simulate` returns.
+/// A sink that keeps every sample of the groups the options record: the trajectory
+/// `simulate` returns.
 pub(crate) struct Recorder {
+    record: Recorded,
     traj: Trajectory,
     out: Outputs,
     torque: Vec<f64>,
@@ -181,32 +198,36 @@ pub(crate) struct Recorder {
 
 impl Recorder {
     /// A recorder for a run with these options, its columns reserved for the samples of a
-    /// uniform grid (no reallocation as they grow).
+    /// uniform grid (no reallocation as they grow); a group not recorded stays empty.
     pub(crate) fn new(sys: &System, opts: &Options) -> Self {
+        let r = opts.record;
         let k = expected_samples(sys, opts);
-        let column = |width: usize| Vec::with_capacity(k * width);
+        let column = |on: bool, width: usize| Vec::with_capacity(if on { k * width } else { 0 });
         let (nodes, dampers, couplings) = (sys.node_names.len(), sys.dampers.len(), sys.couplings.len());
+        let energy = || column(r.energy, 1);
         Recorder {
+            record: r,
             traj: Trajectory {
                 node_names: sys.node_names.clone(),
                 damper_names: sys.dampers.iter().map(|d| d.name.clone()).collect(),
                 friction_names: sys.couplings.iter().map(|c| c.name.clone()).collect(),
                 torque_names: sys.torques.names.clone(),
-                t: column(1),
-                angle: column(nodes),
-                speed: column(nodes),
-                accel: column(nodes),
-                damper_angle: column(dampers),
-                damper_torque: column(dampers),
-                limiter_slip: column(dampers),
-                friction_state: Vec::with_capacity(k * couplings),
-                friction_torque: column(couplings),
-                source_torque: column(nodes),
-                torque: column(sys.torques.names.len()),
-                energy: Energy { kinetic: column(1), potential: column(1), viscous: column(1), friction: column(1), source: column(1), residual: column(1) },
+                recorded: r,
+                t: column(true, 1),
+                angle: column(r.angle, nodes),
+                speed: column(r.speed, nodes),
+                accel: column(r.accel, nodes),
+                damper_angle: column(r.dampers, dampers),
+                damper_torque: column(r.dampers, dampers),
+                limiter_slip: column(r.dampers, dampers),
+                friction_state: Vec::with_capacity(if r.friction { k * couplings } else { 0 }),
+                friction_torque: column(r.friction, couplings),
+                source_torque: column(r.source_torque, nodes),
+                torque: column(r.torques, sys.torques.names.len()),
+                energy: Energy { kinetic: energy(), potential: energy(), viscous: energy(), friction: energy(), source: energy(), residual: energy() },
                 ..Default::default()
             },
-            out: Outputs::new(sys, Columns::ALL),
+            out: Outputs::new(sys, Columns::of(r)),
             torque: vec![0.0; sys.torques.names.len()],
             reactions: ReactionWork::new(&sys.torques),
         }
@@ -221,40 +242,63 @@ impl Recorder {
 
 impl Sink for Recorder {
     fn wants_ledger(&self) -> bool {
-        true
+        self.record.energy
     }
 
     fn sample(&mut self, sys: &System, s: &Sample<'_>) -> Result<(), SolverError> {
+        let r = self.record;
         self.out.evaluate(sys, s)?;
-        let energy = ledger(sys, s, &mut self.out.scratch)?;
+        let energy = if r.energy { Some(ledger(sys, s, &mut self.out.scratch)?) } else { None };
         let out = &self.out;
-        sys.torques.evaluate(sys, s.t, s.y, s.mode, s.ops, out, &mut self.reactions, &mut self.torque);
-        if let Some(i) = self.torque.iter().position(|x| !x.is_finite()) {
-            return Err(SolverError::NonFinite { t: s.t, element: sys.torques.names[i].clone() });
+        if r.torques {
+            sys.torques.evaluate(sys, s.t, s.y, s.mode, s.ops, out, &mut self.reactions, &mut self.torque);
+            if let Some(i) = self.torque.iter().position(|x| !x.is_finite()) {
+                return Err(SolverError::NonFinite { t: s.t, element: sys.torques.names[i].clone() });
+            }
         }
         let tr = &mut self.traj;
         tr.t.push(s.t);
-        tr.angle.extend_from_slice(out.angle.as_slice());
-        tr.speed.extend_from_slice(out.speed.as_slice());
-        tr.accel.extend_from_slice(out.accel.as_slice());
-        tr.damper_angle.extend_from_slice(&out.damper_angle);
-        tr.damper_torque.extend_from_slice(&out.damper_torque);
-        tr.limiter_slip.extend_from_slice(&out.limiter_slip);
-        tr.friction_state.extend(s.mode.slip.iter().map(|x| x.code()));
-        tr.friction_torque.extend_from_slice(&out.friction_torque);
-        tr.source_torque.extend_from_slice(&out.source_torque);
-        tr.torque.extend_from_slice(&self.torque);
-        let en = &mut tr.energy;
-        for (column, x) in [&mut en.kinetic, &mut en.potential, &mut en.source, &mut en.viscous, &mut en.friction, &mut en.residual].into_iter().zip(energy) {
-            column.push(x);
+        let keep = |on: bool, column: &mut Vec<f64>, x: &[f64]| {
+            if on {
+                column.extend_from_slice(x);
+            }
+        };
+        keep(r.angle, &mut tr.angle, out.angle.as_slice());
+        keep(r.speed, &mut tr.speed, out.speed.as_slice());
+        keep(r.accel, &mut tr.accel, out.accel.as_slice());
+        keep(r.dampers, &mut tr.damper_angle, &out.damper_angle);
+        keep(r.dampers, &mut tr.damper_torque, &out.damper_torque);
+        keep(r.dampers, &mut tr.limiter_slip, &out.limiter_slip);
+        if r.friction {
+            tr.friction_state.extend(s.mode.slip.iter().map(|x| x.code()));
+        }
+        keep(r.friction, &mut tr.friction_torque, &out.friction_torque);
+        keep(r.source_torque, &mut tr.source_torque, &out.source_torque);
+        keep(r.torques, &mut tr.torque, &self.torque);
+        if let Some(energy) = energy {
+            let en = &mut tr.energy;
+            for (column, x) in [&mut en.kinetic, &mut en.potential, &mut en.source, &mut en.viscous, &mut en.friction, &mut en.residual].into_iter().zip(energy) {
+                column.push(x);
+            }
         }
         Ok(())
     }
 }
 
-/// Values per sample of a trajectory.
-pub(crate) fn output_columns(sys: &System) -> usize {
-    4 * sys.node_names.len() + 3 * sys.dampers.len() + 2 * sys.couplings.len() + sys.torques.names.len() + 7
+/// Values per sample of a trajectory of the groups recorded.
+pub(crate) fn output_columns(sys: &System, r: Recorded) -> usize {
+    let (nodes, dampers, couplings) = (sys.node_names.len(), sys.dampers.len(), sys.couplings.len());
+    let widths = [
+        (r.angle, nodes),
+        (r.speed, nodes),
+        (r.accel, nodes),
+        (r.dampers, 3 * dampers),
+        (r.friction, 2 * couplings),
+        (r.source_torque, nodes),
+        (r.torques, sys.torques.names.len()),
+        (r.energy, 6),
+    ];
+    1 + widths.iter().filter(|(on, _)| *on).map(|(_, w)| w).sum::<usize>()
 }
 
 /// How many samples the uniform grid of the options holds (at most one more), 0 when there is
@@ -263,7 +307,7 @@ pub(crate) fn expected_samples(sys: &System, opts: &Options) -> usize {
     match opts.sample_rate {
         Some(rate) if rate > 0.0 && opts.t_end > 0.0 => {
             let k = (opts.t_end * rate).floor() + 2.0;
-            if k * output_columns(sys) as f64 <= MAX_OUTPUT_VALUES { k as usize } else { 0 }
+            if k * output_columns(sys, opts.record) as f64 <= MAX_OUTPUT_VALUES { k as usize } else { 0 }
         }
         _ => 0,
     }
@@ -271,14 +315,14 @@ pub(crate) fn expected_samples(sys: &System, opts: &Options) -> usize {
 
 /// Refuse a trajectory too large to keep in memory (options not yet validated pass here).
 pub(crate) fn check_output_size(sys: &System, opts: &Options) -> Result<(), ModelError> {
-    let columns = output_columns(sys);
+    let columns = output_columns(sys, opts.record);
     if let Some(rate) = opts.sample_rate {
         let values = (opts.t_end * rate + 1.0) * columns as f64;
         if values > MAX_OUTPUT_VALUES {
             return Err(ModelError::Invalid {
                 element: "options".into(),
                 parameter: "sample_rate".into(),
-                reason: format!("{rate} Hz over t_end = {} s gives {values:.3e} output values (> {MAX_OUTPUT_VALUES:e}); lower sample_rate or t_end", opts.t_end),
+                reason: format!("{rate} Hz over t_end = {} s gives {values:.3e} output values (> {MAX_OUTPUT_VALUES:e}); lower sample_rate or t_end, or record fewer outputs", opts.t_end),
             });
         }
     }

@@ -57,7 +57,9 @@ fn options_from(options: &Bound<'_, PyAny>) -> PyResult<crate::solver::simulate:
     Ok(read::<RunSpec>(options, "options", false)?.options()?)
 }
 
-fn matrix<'py>(py: Python<'py>, data: Vec<f64>, rows: usize, cols: usize) -> PyResult<Bound<'py, PyAny>> {
+/// A row-major column group as a (rows, cols) array; a group not recorded is empty, (0, cols).
+fn matrix<'py, T: numpy::Element>(py: Python<'py>, data: Vec<T>, rows: usize, cols: usize) -> PyResult<Bound<'py, PyAny>> {
+    let rows = if data.is_empty() && cols > 0 { 0 } else { rows };
     Ok(PyArray1::from_vec(py, data).reshape([rows, cols])?.into_any())
 }
 
@@ -65,6 +67,7 @@ fn to_dict<'py>(py: Python<'py>, tr: Trajectory) -> PyResult<Bound<'py, PyDict>>
     let out = PyDict::new(py);
     let n = tr.t.len();
     let (nn, nd, nc) = (tr.node_names.len(), tr.damper_names.len(), tr.friction_names.len());
+    out.set_item("outputs", tr.recorded.names())?;
     out.set_item("node_names", tr.node_names)?;
     out.set_item("damper_names", tr.damper_names)?;
     out.set_item("friction_names", tr.friction_names)?;
@@ -75,7 +78,7 @@ fn to_dict<'py>(py: Python<'py>, tr: Trajectory) -> PyResult<Bound<'py, PyDict>>
     out.set_item("damper_angle", matrix(py, tr.damper_angle, n, nd)?)?;
     out.set_item("damper_torque", matrix(py, tr.damper_torque, n, nd)?)?;
     out.set_item("limiter_slip", matrix(py, tr.limiter_slip, n, nd)?)?;
-    out.set_item("friction_state", PyArray1::from_vec(py, tr.friction_state).reshape([n, nc])?)?;
+    out.set_item("friction_state", matrix(py, tr.friction_state, n, nc)?)?;
     out.set_item("friction_torque", matrix(py, tr.friction_torque, n, nc)?)?;
     out.set_item("source_torque", matrix(py, tr.source_torque, n, nn)?)?;
     let ne = tr.torque_names.len();

@@ -15,6 +15,9 @@ pub struct Options {
     /// (node, angle, speed); nodes not given start at rest at 0 as far as the constraints allow.
     pub initial: Vec<(String, f64, f64)>,
     pub method: Method,
+    /// The output groups a trajectory records (all by default); `t`, the statistics and the
+    /// events always.
+    pub record: Recorded,
 }
 
 /// The integration method (docs/numerics.md compares them).
@@ -59,6 +62,69 @@ impl std::str::FromStr for Method {
     }
 }
 
+/// The output groups a trajectory records. A group left out is not computed at all: with
+/// angles and speeds only, a sample costs no force evaluation; the energy ledger's quadrature
+/// runs only with `energy`. The stepping never reads them, so every recorded column is the
+/// same bit for bit whatever else is recorded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Recorded {
+    /// Node angles.
+    pub angle: bool,
+    /// Node speeds.
+    pub speed: bool,
+    /// Node accelerations (a force evaluation per sample).
+    pub accel: bool,
+    /// Damper wind-up, torque and torque-limiter slip.
+    pub dampers: bool,
+    /// Friction couplings' states and torques.
+    pub friction: bool,
+    /// The sources' torque on each node.
+    pub source_torque: bool,
+    /// Every element's torque (`System::torques`), constraint reactions included.
+    pub torques: bool,
+    /// The energy ledger.
+    pub energy: bool,
+}
+
+impl Recorded {
+    pub const ALL: Recorded = Recorded { angle: true, speed: true, accel: true, dampers: true, friction: true, source_torque: true, torques: true, energy: true };
+    pub const NONE: Recorded = Recorded { angle: false, speed: false, accel: false, dampers: false, friction: false, source_torque: false, torques: false, energy: false };
+    /// The groups' names, as the spec's `outputs` lists them.
+    pub const NAMES: [&'static str; 8] = ["angle", "speed", "accel", "dampers", "friction", "source_torque", "torques", "energy"];
+
+    fn flags(&mut self) -> [&mut bool; 8] {
+        [&mut self.angle, &mut self.speed, &mut self.accel, &mut self.dampers, &mut self.friction, &mut self.source_torque, &mut self.torques, &mut self.energy]
+    }
+
+    /// The groups named, each at most once.
+    pub fn from_names<S: AsRef<str>>(names: &[S]) -> Result<Self, ModelError> {
+        let mut r = Recorded::NONE;
+        for name in names {
+            let name = name.as_ref();
+            let refuse = |why: &str| ModelError::Invalid { element: "options".into(), parameter: "outputs".into(), reason: format!("{name:?} {why}; known: {}", Self::NAMES.join(", ")) };
+            let i = Self::NAMES.iter().position(|n| *n == name).ok_or_else(|| refuse("is not an output group"))?;
+            let flag = r.flags().into_iter().nth(i).expect("one flag per name");
+            if *flag {
+                return Err(refuse("is named twice"));
+            }
+            *flag = true;
+        }
+        Ok(r)
+    }
+
+    /// The names of the groups recorded, in `NAMES` order.
+    pub fn names(self) -> Vec<&'static str> {
+        let mut r = self;
+        Self::NAMES.into_iter().zip(r.flags()).filter(|(_, on)| **on).map(|(n, _)| n).collect()
+    }
+}
+
+impl Default for Recorded {
+    fn default() -> Self {
+        Recorded::ALL
+    }
+}
+
 impl Default for Options {
     fn default() -> Self {
         Options {
@@ -70,6 +136,7 @@ impl Default for Options {
             max_steps: 1_000_000,
             initial: Vec::new(),
             method: Method::default(),
+            record: Recorded::ALL,
         }
     }
 }

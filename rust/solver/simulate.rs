@@ -22,7 +22,7 @@ use crate::solver::modes::{apply_event, EventLog};
 use crate::solver::sampling::Sampler;
 use crate::solver::step_control::{restart_cap, StepControl};
 
-pub use crate::solver::options::{Method, Options};
+pub use crate::solver::options::{Method, Options, Recorded};
 
 /// Integrate the system from the initial state to `t_end`.
 pub fn simulate(sys: &System, opts: &Options) -> Result<Trajectory, Error> {

@@ -118,7 +118,8 @@ class Model:
 
     def simulate(self, t_end: float, sample_rate: float | None = None, rtol: float = 1e-6,
                  atol: float = 1e-9, max_step: float | None = None, initial: dict | None = None,
-                 max_steps: int = 1_000_000, method: str = "esdirk32") -> Result:
+                 max_steps: int = 1_000_000, method: str = "esdirk32",
+                 outputs=None) -> Result:
         """Integrate from t = 0 to t_end [s].
 
         sample_rate [Hz] gives output on a uniform grid from the dense output; None gives the
@@ -126,10 +127,17 @@ class Model:
         max_steps bounds the work of one call. method: "esdirk32" (third order), "esdirk43"
         (fourth order, fewer steps at tight tolerances) or "rodas5p" (fifth-order Rosenbrock;
         docs/numerics.md compares them).
+
+        outputs names the groups to record, every one by default: "angle", "speed", "accel"
+        (node accelerations), "dampers" (wind-up, torque, limiter slip), "friction" (coupling
+        states and torques), "source_torque", "torques" (every element's torque) and "energy"
+        (the ledger). A group left out is not computed, so a run that needs only speeds
+        (outputs=("speed",)) is cheaper per sample, and the recorded columns are the same bit
+        for bit; t, stats and events are always there.
         """
         options = _spec.options(t_end, sample_rate=sample_rate, rtol=rtol, atol=atol,
                                 max_step=max_step, initial=initial, max_steps=max_steps,
-                                method=method)
+                                method=method, outputs=outputs)
         return Result(_core.simulate(self._spec, options))
 
     def modal(self, stuck: dict | None = None, wind_up: dict | None = None) -> Modal:

@@ -104,6 +104,14 @@ class WindowSpec:
 def evaluate_core(specs: Sequence[WindowSpec], result, signals: list[dict], context: str = "window") -> dict:
     """The core's evaluation of the windows `specs` and the core's signal dicts `signals`
     on a run (the dict `_core.evaluate_windows` returns); its errors name `context`."""
+    recorded = result._raw.get("outputs")
+    if recorded is not None:   # speeds find the crossings; each signal reads its own group
+        groups = {"damper_angle": "dampers", "damper_torque": "dampers"}
+        for group in dict.fromkeys(["speed"] + [groups.get(s["quantity"], s["quantity"]) for s in signals]):
+            if group not in recorded:
+                raise ModelError(f'{context}: {group} was not recorded: simulate(..., outputs=...) must'
+                                 f' include "{group}" (recorded: {list(recorded)})',
+                                 parameter="outputs", value=group)
     try:
         return _core.evaluate_windows(result._raw, {"windows": [s.core() for s in specs], "signals": signals})
     except ModelError as e:
