@@ -3,13 +3,15 @@
 //!   cargo bench --bench profile_damper --no-run
 //!   valgrind --tool=callgrind target/release/deps/profile_damper-* RTOL [METHOD]
 //!   valgrind --tool=callgrind target/release/deps/profile_damper-* engine_start [METHOD [RTOL]]
+//!   valgrind --tool=callgrind target/release/deps/profile_damper-* engine_start_speeds [METHOD [RTOL]]
 //!   valgrind --tool=callgrind target/release/deps/profile_damper-* engine_start_metrics [METHOD]
 //!
 //! RTOL: the two-inertia damper case of benches/work_precision.py (1 s, 10 kHz output) at that
 //! rtol (default 1e-6), atol = 1e-3·rtol as in the work-precision runs; METHOD is an
 //! `Options::method` name (default esdirk32). `engine_start`: the
 //! engine start of benches/fixtures/engine_start_2p5s.json with its 10 kHz trajectory (at RTOL,
-//! atol scaled with it, when given);
+//! atol scaled with it, when given); `engine_start_speeds`: the same run recording the node
+//! speeds only (`Options::record`, what the work-precision peers write);
 //! `engine_start_metrics`: the same run through `run_batch`, metrics only (what `sweep_100`
 //! measures per case). Each prints the statistics and a digest of every output value, which
 //! stays the same when a change to the core leaves the arithmetic bit for bit.
@@ -17,7 +19,7 @@
 mod fixtures;
 
 use hevtorsion::test_models::two_inertias;
-use hevtorsion::{run_batch, simulate, Case, Method, Options, Trajectory};
+use hevtorsion::{run_batch, simulate, Case, Method, Options, Recorded, Trajectory};
 
 fn damper_case(rtol: f64, method: Method) -> Trajectory {
     let sys = two_inertias().compile().unwrap();
@@ -45,11 +47,12 @@ fn main() {
     let arg = std::env::args().nth(1).unwrap_or_else(|| "1e-6".into());
     let method: Method = std::env::args().nth(2).map_or(Ok(Default::default()), |a| a.parse()).unwrap();
     match arg.as_str() {
-        "engine_start" => {
+        "engine_start" | "engine_start_speeds" => {
             let fx = fixtures::load("engine_start_2p5s");
             let rtol = std::env::args().nth(3).map_or(fx.options.rtol, |a| a.parse().expect("RTOL"));
             let atol = fx.options.atol * rtol / fx.options.rtol;
-            let r = simulate(&fx.model().compile().unwrap(), &Options { method, rtol, atol, ..fx.options }).unwrap();
+            let record = if arg == "engine_start" { Recorded::ALL } else { Recorded { speed: true, ..Recorded::NONE } };
+            let r = simulate(&fx.model().compile().unwrap(), &Options { method, rtol, atol, record, ..fx.options }).unwrap();
             println!("{:?}\n{}", r.stats, report(&r));
         }
         "engine_start_metrics" => {
@@ -60,7 +63,7 @@ fn main() {
             println!("{:?}\ndigest {:016x}", o.stats, digest(values));
         }
         rtol => {
-            let r = damper_case(rtol.parse().expect("RTOL, engine_start or engine_start_metrics"), method);
+            let r = damper_case(rtol.parse().expect("RTOL, engine_start, engine_start_speeds or engine_start_metrics"), method);
             println!("{:?}\n{}", r.stats, report(&r));
         }
     }

@@ -18,13 +18,17 @@ ratio). Peers: CVODE and diffsol on the core's equations, and scipy driven by th
 compiled equations through `_core.Problem` (the core's rhs, analytic Jacobian and event
 functions, terminal events and a restart after the core's mode change at each).
 
-hevtorsion runs once per method of METHODS (the `method=` option of simulate). Every tool runs
+hevtorsion runs once per method of METHODS (the `method=` option of simulate), recording the node
+speeds only (`outputs=("speed",)`), the output every peer writes: rows "hevtorsion <method>
+(speeds)". One more row set, "hevtorsion esdirk32 (full trajectory)", is the default call that
+records everything (angles, accelerations, damper, friction and element torques, the energy
+ledger), what a user who reads the whole result pays. Every tool runs
 at rtol 1e-3 … 1e-10 (CVODE and diffsol also at 1e-11, to reach an error of 1e-8). The error of
 a run is the largest speed difference over the grid and the nodes against a reference (CVODE on
 the core's equations at rtol 1e-12), relative to the largest speed. Times are medians of
 repeated complete solves in this one run (CVODE and diffsol: timed inside the program, from the
-compiled model to the last sample; hevtorsion: the Python call, results included; scipy: the
-Python call). Ratios at equal accuracy interpolate each tool's log(time) linearly in log(error)
+compiled model to the last sample; hevtorsion: the Python call, its recorded columns
+included; scipy: the Python call). Ratios at equal accuracy interpolate each tool's log(time) linearly in log(error)
 between its measured points (sorted by error), and are given only inside a tool's measured range.
 
     python benches/work_precision.py            # prints the tables
@@ -67,6 +71,16 @@ CVODE_EXTRA = [1e-11]
 TARGETS = [1e-4, 1e-5, 1e-6, 1e-7, 1e-8]
 #: hevtorsion's methods compared (the `method=` option of simulate)
 METHODS = ["esdirk32", "esdirk43", "rodas5p"]
+#: what hevtorsion's rows record: the node speeds, the output the peers write
+SPEEDS = ("speed",)
+#: the row set of the default call, every output group recorded
+FULL = f"hevtorsion {METHODS[0]} (full trajectory)"
+
+
+def speeds_label(method):
+    return f"hevtorsion {method} (speeds)"
+
+
 T_END, N_OUT = 1.0, 10001
 GRID = np.linspace(0.0, T_END, N_OUT)
 FIXTURE = HERE / "fixtures" / "engine_start_2p5s.json"
@@ -92,8 +106,10 @@ def model() -> ht.Model:
     return m
 
 
-def run_hevtorsion(m, rtol, method):
-    r = m.simulate(t_end=T_END, sample_rate=(N_OUT - 1) / T_END, rtol=rtol, atol=1e-3 * rtol, method=method)
+def run_hevtorsion(m, rtol, method, outputs=SPEEDS):
+    """The damper case's speeds and counts; outputs=None records everything (the default)."""
+    r = m.simulate(t_end=T_END, sample_rate=(N_OUT - 1) / T_END, rtol=rtol, atol=1e-3 * rtol, method=method,
+                   outputs=outputs)
     return np.column_stack([r.speed("engine"), r.speed("carrier")]), core_counts(r.stats)
 
 
@@ -240,9 +256,13 @@ def engine_grid(options):
     return np.arange(round(options["t_end"] * options["sample_rate"]) + 1) / options["sample_rate"]
 
 
-def run_hevtorsion_engine(case, rtol, method):
+def run_hevtorsion_engine(case, rtol, method, outputs=SPEEDS):
+    """The engine start's speeds and counts; outputs=None records everything (the default)."""
     spec, options = case
-    r = _core.simulate(spec, {**options, "rtol": rtol, "atol": 1e-2 * rtol, "method": method})
+    options = {**options, "rtol": rtol, "atol": 1e-2 * rtol, "method": method}
+    if outputs is not None:
+        options["outputs"] = list(outputs)
+    r = _core.simulate(spec, options)
     return r["speed"], core_counts(r["stats"])
 
 
@@ -386,14 +406,16 @@ def scipy_rows(label, run, methods, rtols, ref, scipy_repeats):
 
 
 def hevtorsion_rows(run, ref, repeats):
-    """The core's rows (tool, rtol, wall, error, stats): every method at every tolerance, each
-    run once to warm up, then its median wall time; `run(rtol, method)` gives (speeds, stats)."""
+    """The core's rows (tool, rtol, wall, error, stats): every method at every tolerance
+    recording speeds only, and the default method recording everything, each run once to warm
+    up, then its median wall time; `run(rtol, method, outputs)` gives (speeds, stats)."""
     rows = []
+    variants = [(speeds_label(method), method, SPEEDS) for method in METHODS] + [(FULL, METHODS[0], None)]
     for rtol in RTOLS:
-        for method in METHODS:
-            run(rtol, method)  # warm
-            wall, (speeds, st) = median_time(lambda: run(rtol, method), repeats)
-            rows.append((f"hevtorsion {method}", rtol, wall, error(speeds, ref), st))
+        for label, method, outputs in variants:
+            run(rtol, method, outputs)  # warm
+            wall, (speeds, st) = median_time(lambda: run(rtol, method, outputs), repeats)
+            rows.append((label, rtol, wall, error(speeds, ref), st))
     return rows
 
 
@@ -411,7 +433,7 @@ def measure_damper(repeats, scipy_repeats, methods, c_exe, core_exe, diffsol_exe
     _, ref_c, _ = run_cvode_c(c_exe, 1e-12, 1)
     m = model()
     tight = error(run_hevtorsion(m, 1e-11, METHODS[0])[0], ref)
-    rows = hevtorsion_rows(lambda rtol, method: run_hevtorsion(m, rtol, method), ref, repeats)
+    rows = hevtorsion_rows(lambda rtol, method, outputs: run_hevtorsion(m, rtol, method, outputs), ref, repeats)
     for rtol in RTOLS + CVODE_EXTRA:
         wall, speeds, st = run_cvode_c(c_exe, rtol, repeats)
         rows.append(("CVODE (C)", rtol, wall, error(speeds, ref), st))
@@ -429,7 +451,7 @@ def measure_engine(repeats, scipy_repeats, methods, core_exe, diffsol_exe):
     path = str(FIXTURE)
     _, ref, ref_st = run_core_peer(core_exe, path, 1e-12, 1e-14, 1)
     tight = error(run_hevtorsion_engine(case, 1e-10, METHODS[-1])[0], ref)
-    rows = hevtorsion_rows(lambda rtol, method: run_hevtorsion_engine(case, rtol, method), ref, repeats)
+    rows = hevtorsion_rows(lambda rtol, method, outputs: run_hevtorsion_engine(case, rtol, method, outputs), ref, repeats)
     rows += peer_rows(CVODE_CORE, core_exe, path, 1e-2, ref, repeats)
     rows += peer_rows(DIFFSOL, diffsol_exe, path, 1e-2, ref, repeats)
     print(" ".join(f"{r[0]} {r[1]:.0e}: {r[2] * 1e3:.2f} ms {r[3]:.1e};" for r in rows), flush=True)
@@ -457,7 +479,8 @@ def ratios(res):
 def report(res, repeats, scipy_repeats) -> str:
     rows, tools = res["rows"], list(dict.fromkeys(r[0] for r in res["rows"]))
     lines = [res["reference"] + f" Medians of {repeats} solves (scipy: {scipy_repeats}, or 1 where a solve "
-             "takes over 2 s).", "",
+             "takes over 2 s). \"(speeds)\": hevtorsion records the node speeds only, as every peer writes them; "
+             "\"(full trajectory)\": the default call, every output group recorded.", "",
              "| tool | rtol | wall time | max speed error | steps | events | RHS evals | Jacobians | factorizations |",
              "|---|---|---|---|---|---|---|---|---|"]
     for tool in tools:
@@ -486,10 +509,11 @@ def report(res, repeats, scipy_repeats) -> str:
 
 def report_counts(res, counts) -> str:
     lines = ["Instructions of one solve of the damper case (callgrind; hevtorsion's core without Python "
-             "through `benches/profile_damper.rs`), and the C program's count over hevtorsion's at equal error:", "",
+             "through `benches/profile_damper.rs`, the full trajectory recorded; its speeds, and so its errors, are "
+             "those of the speeds-only rows bit for bit), and the C program's count over hevtorsion's at equal error:", "",
              "| rtol | hevtorsion | error | CVODE (C) | error |", "|---|---|---|---|---|"]
     err = {(r[0], r[1]): r[3] for r in res["rows"]}
-    mine = f"hevtorsion {METHODS[0]}"
+    mine = speeds_label(METHODS[0])
     for rtol in RTOLS + CVODE_EXTRA:
         h = (f"{counts[('hevtorsion', rtol)] / 1e6:.1f} M | {err[(mine, rtol)]:.1e}" if ("hevtorsion", rtol) in counts else "— | —")
         lines.append(f"| {rtol:.0e} | {h} | {counts[('CVODE (C)', rtol)] / 1e6:.1f} M | {err[('CVODE (C)', rtol)]:.1e} |")
@@ -511,7 +535,7 @@ def figure(res, path, title):
     fig, ax = plt.subplots(figsize=(6.8, 4.6))
     for tool in dict.fromkeys(r[0] for r in res["rows"]):
         pts = [(r[3], r[2]) for r in res["rows"] if r[0] == tool]
-        style = "o-" if tool.startswith(("hevtorsion", "CVODE", "diffsol")) else "s--"
+        style = "^:" if tool == FULL else "o-" if tool.startswith(("hevtorsion", "CVODE", "diffsol")) else "s--"
         ax.loglog([e for e, _ in pts], [w * 1e3 for _, w in pts], style, label=tool, markersize=4)
     ax.set_xlabel("max speed error (relative to the largest speed)")
     ax.set_ylabel("wall time [ms], median")

@@ -560,5 +560,15 @@ mod tests {
         assert_eq!(e.fields().parameter.as_deref(), Some("max_steps"));
         assert!(read::<RunSpec>(r#"{"t_end": 1.0, "method": "rk4"}"#).unwrap().options().is_err());
         assert!(read::<RunSpec>(r#"{"rtol": 1e-6}"#).is_err(), "t_end is required");
+        let e = read::<RunSpec>(r#"{"t_end": 1.0, "outputs": ["speed", "torque"]}"#).unwrap().options().unwrap_err();
+        assert_eq!(e.fields().parameter.as_deref(), Some("outputs"));
+        assert!(e.to_string().contains("\"torque\" is not an output group"), "{e}");
+    }
+
+    #[test]
+    fn outputs_name_the_groups_recorded_and_default_to_all() {
+        let opts = |json: &str| read::<RunSpec>(json).unwrap().options().unwrap().record;
+        assert_eq!(opts(r#"{"t_end": 1.0}"#), Recorded::ALL);
+        assert_eq!(opts(r#"{"t_end": 1.0, "outputs": ["speed", "energy"]}"#), Recorded { speed: true, energy: true, ..Recorded::NONE });
     }
 }

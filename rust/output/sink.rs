@@ -345,3 +345,59 @@ pub(crate) fn last_sample_time(t_end: f64, rate: f64) -> f64 {
 pub(crate) fn on_grid(ts: f64, t_end: f64) -> bool {
     ts <= t_end * (1.0 + 1e-12)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::solver::simulate::simulate;
+    use crate::test_models::two_inertias;
+
+    /// A recorder of some groups keeps exactly those, each the full run's column bit for bit,
+    /// and the run's steps and events are the full run's.
+    #[test]
+    fn a_recorder_keeps_only_the_groups_selected() {
+        let sys = two_inertias().compile().unwrap();
+        let opts = Options { t_end: 0.3, sample_rate: Some(5000.0), ..Default::default() };
+        let full = simulate(&sys, &opts).unwrap();
+        let record = Recorded { speed: true, dampers: true, energy: true, ..Recorded::NONE };
+        let some = simulate(&sys, &Options { record, ..opts.clone() }).unwrap();
+        assert!(full.stats.events > 0);
+        assert_eq!((some.recorded, some.recorded.names()), (record, vec!["speed", "dampers", "energy"]));
+        assert_eq!((&some.t, &some.events), (&full.t, &full.events));
+        assert_eq!((some.stats.steps, some.stats.rhs_evaluations, some.stats.jacobian_evaluations), (full.stats.steps, full.stats.rhs_evaluations, full.stats.jacobian_evaluations));
+        assert_eq!((&some.speed, &some.damper_angle, &some.damper_torque, &some.limiter_slip), (&full.speed, &full.damper_angle, &full.damper_torque, &full.limiter_slip));
+        assert_eq!(some.energy, full.energy);
+        let empty = [&some.angle, &some.accel, &some.friction_torque, &some.source_torque, &some.torque];
+        assert!(empty.iter().all(|c| c.is_empty()) && some.friction_state.is_empty(), "unrecorded groups stay empty");
+        // element torques alone are the full run's, from the columns computed for them
+        let torques = simulate(&sys, &Options { record: Recorded { torques: true, ..Recorded::NONE }, ..opts.clone() }).unwrap();
+        assert_eq!((&torques.torque, torques.speed.len(), torques.energy.kinetic.len()), (&full.torque, 0, 0));
+    }
+
+    /// The size limit counts the recorded columns only: t and the speeds of two nodes are 3
+    /// values a sample, everything 4·2 + 3 + 2·1 + 2 + 7 = 22 (two nodes, one damper, its
+    /// hysteresis coupling, the damper's and the load's torques, t and the ledger).
+    #[test]
+    fn the_output_size_counts_the_recorded_columns() {
+        let sys = two_inertias().compile().unwrap();
+        assert_eq!((sys.node_names.len(), sys.dampers.len(), sys.couplings.len(), sys.torques.names.len()), (2, 1, 1, 2));
+        let speeds = Recorded { speed: true, ..Recorded::NONE };
+        assert_eq!((output_columns(&sys, Recorded::ALL), output_columns(&sys, speeds), output_columns(&sys, Recorded::NONE)), (22, 3, 1));
+        // 1e7 samples: 2.2e8 values in all, 3e7 with speeds only
+        let opts = Options { t_end: 10.0, sample_rate: Some(1e6), ..Default::default() };
+        assert!(check_output_size(&sys, &opts).is_err());
+        assert!(check_output_size(&sys, &Options { record: speeds, ..opts }).is_ok());
+    }
+
+    #[test]
+    fn groups_are_read_by_name_once_each() {
+        assert_eq!(Recorded::from_names(&Recorded::NAMES).unwrap(), Recorded::ALL);
+        assert_eq!(Recorded::from_names::<&str>(&[]).unwrap(), Recorded::NONE);
+        assert_eq!(Recorded::from_names(&["accel", "speed"]).unwrap(), Recorded { accel: true, speed: true, ..Recorded::NONE });
+        for (names, why) in [(&["speed", "sped"][..], "\"sped\" is not an output group; known: angle, speed"), (&["speed", "speed"][..], "\"speed\" is named twice")] {
+            let e = Recorded::from_names(names).unwrap_err();
+            assert_eq!((e.fields().element.as_deref(), e.fields().parameter.as_deref()), (Some("options"), Some("outputs")));
+            assert!(e.to_string().contains(why), "{e}");
+        }
+    }
+}
