@@ -1,8 +1,10 @@
 """The speed targets of docs/performance.md, measured side by side in one run:
 
 - the engine start (`ht.scenarios.engine_start`, conventional damper, four-stroke engine) per
-  simulated second, with its 10 kHz trajectory (`Scenario.run()`) and metrics only (one case
-  of `ht.sweep` on one thread);
+  simulated second: with its full 10 kHz trajectory (`Scenario.run()`), with the node speeds
+  only (`Scenario.run(outputs=("speed",))`), and metrics only, as one case of `ht.sweep` on one
+  thread and as a tenth of a one-thread sweep of 10 cases of hysteresis 6.5 … 7.5 N m (what a
+  case costs inside a sweep, the sweep's own setup shared);
 - the Python call overhead of `simulate` (one inertia, and the damper case of
   work_precision.py; t_end = 1 ms: call minus core time);
 - a sweep of both conditions (engine start and combined drive, hysteresis varied) of --cases
@@ -56,8 +58,9 @@ def cvode_target() -> None:
             t_end = 2.5
             for tool, rtol, wall, err, _ in res["rows"]:
                 if tool.startswith("hevtorsion") and rtol == 1e-6:
+                    what = "the node speeds only" if tool.endswith("(speeds)") else "the full trajectory"
                     print(f"engine start in that run, {tool} at rtol 1e-6 (error {err:.1e}): "
-                          f"{wall / t_end * 1e3:.1f} ms per simulated second with the 10 kHz trajectory")
+                          f"{wall / t_end * 1e3:.1f} ms per simulated second, 10 kHz output of {what}")
 
 
 def main() -> None:
@@ -70,10 +73,16 @@ def main() -> None:
     start = scenarios.engine_start(dampers.conventional(hysteresis=7.0))
     start.run()
     traj = median_time(start.run, args.repeats)[0]
+    speeds = median_time(lambda: start.run(outputs=("speed",)), args.repeats)[0]
     make = GridScenario("engine_start", "conventional")
     one = median_time(lambda: ht.sweep(make, {"hysteresis": [7.0]}, threads=1, progress=False), args.repeats)[0]
-    print(f"engine start ({start.t_end:g} s): {traj / start.t_end * 1e3:.1f} ms per simulated second with the "
-          f"10 kHz trajectory, {one / start.t_end * 1e3:.1f} ms metrics only (median of {args.repeats})")
+    near = {"hysteresis": [float(h) for h in np.linspace(6.5, 7.5, 10)]}   # a grid's values are distinct
+    ten = median_time(lambda: ht.sweep(make, near, threads=1, progress=False), args.repeats)[0] / 10
+    per_second = lambda wall: f"{wall / start.t_end * 1e3:.1f} ms"  # noqa: E731
+    print(f"engine start ({start.t_end:g} s), per simulated second (median of {args.repeats}): "
+          f"{per_second(traj)} with the full 10 kHz trajectory, {per_second(speeds)} with the speeds only, "
+          f"{per_second(one)} metrics only (one case of a sweep), {per_second(ten)} metrics only "
+          f"(a tenth of a one-thread sweep of 10 cases)")
     for case, model in (("one inertia", None), ("the damper case", damper_case())):
         call, core = overhead(model=model)
         print(f"Python overhead of simulate, {case}: call {call * 1e6:.1f} µs, core {core * 1e6:.1f} µs, "
