@@ -1,14 +1,14 @@
 //! One run for instruction counting, not timing:
 //!
 //!   cargo bench --bench profile_damper --no-run
-//!   valgrind --tool=callgrind target/release/deps/profile_damper-* RTOL [METHOD]
+//!   valgrind --tool=callgrind target/release/deps/profile_damper-* RTOL [METHOD [speeds]]
 //!   valgrind --tool=callgrind target/release/deps/profile_damper-* engine_start [METHOD [RTOL]]
 //!   valgrind --tool=callgrind target/release/deps/profile_damper-* engine_start_speeds [METHOD [RTOL]]
 //!   valgrind --tool=callgrind target/release/deps/profile_damper-* engine_start_metrics [METHOD]
 //!
 //! RTOL: the two-inertia damper case of benches/work_precision.py (1 s, 10 kHz output) at that
 //! rtol (default 1e-6), atol = 1e-3·rtol as in the work-precision runs; METHOD is an
-//! `Options::method` name (default esdirk32). `engine_start`: the
+//! `Options::method` name (default esdirk32); `speeds` records the node speeds only. `engine_start`: the
 //! engine start of benches/fixtures/engine_start_2p5s.json with its 10 kHz trajectory (at RTOL,
 //! atol scaled with it, when given); `engine_start_speeds`: the same run recording the node
 //! speeds only (`Options::record`, what the work-precision peers write);
@@ -21,9 +21,9 @@ mod fixtures;
 use hevtorsion::test_models::two_inertias;
 use hevtorsion::{run_batch, simulate, Case, Method, Options, Recorded, Trajectory};
 
-fn damper_case(rtol: f64, method: Method) -> Trajectory {
+fn damper_case(rtol: f64, method: Method, record: Recorded) -> Trajectory {
     let sys = two_inertias().compile().unwrap();
-    let opts = Options { t_end: 1.0, rtol, atol: 1e-3 * rtol, sample_rate: Some(1e4), method, ..Default::default() };
+    let opts = Options { t_end: 1.0, rtol, atol: 1e-3 * rtol, sample_rate: Some(1e4), method, record, ..Default::default() };
     simulate(&sys, &opts).unwrap()
 }
 
@@ -46,12 +46,13 @@ fn report(r: &Trajectory) -> String {
 fn main() {
     let arg = std::env::args().nth(1).unwrap_or_else(|| "1e-6".into());
     let method: Method = std::env::args().nth(2).map_or(Ok(Default::default()), |a| a.parse()).unwrap();
+    let speeds = Recorded { speed: true, ..Recorded::NONE };
     match arg.as_str() {
         "engine_start" | "engine_start_speeds" => {
             let fx = fixtures::load("engine_start_2p5s");
             let rtol = std::env::args().nth(3).map_or(fx.options.rtol, |a| a.parse().expect("RTOL"));
             let atol = fx.options.atol * rtol / fx.options.rtol;
-            let record = if arg == "engine_start" { Recorded::ALL } else { Recorded { speed: true, ..Recorded::NONE } };
+            let record = if arg == "engine_start" { Recorded::ALL } else { speeds };
             let r = simulate(&fx.model().compile().unwrap(), &Options { method, rtol, atol, record, ..fx.options }).unwrap();
             println!("{:?}\n{}", r.stats, report(&r));
         }
@@ -63,7 +64,12 @@ fn main() {
             println!("{:?}\ndigest {:016x}", o.stats, digest(values));
         }
         rtol => {
-            let r = damper_case(rtol.parse().expect("RTOL, engine_start, engine_start_speeds or engine_start_metrics"), method);
+            let record = match std::env::args().nth(3).as_deref() {
+                None => Recorded::ALL,
+                Some("speeds") => speeds,
+                Some(other) => panic!("{other:?}: the third argument of the damper case is \"speeds\" or nothing"),
+            };
+            let r = damper_case(rtol.parse().expect("RTOL, engine_start, engine_start_speeds or engine_start_metrics"), method, record);
             println!("{:?}\n{}", r.stats, report(&r));
         }
     }
