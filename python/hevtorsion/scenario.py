@@ -133,7 +133,7 @@ class Scenario:
         self.atol = atol
         self.info = dict(info or {})
 
-    def run(self, *, outputs=None, **options) -> Result:
+    def run(self, *, outputs: Sequence[str] | None = None, **options) -> Result:
         """The model simulated to t_end from the initial state; `options` override the
         scenario's (sample_rate, rtol, atol, max_step, max_steps) or add `Model.simulate`'s
         (method). outputs names the groups to record (`Model.simulate`), all by default;

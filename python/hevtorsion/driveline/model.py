@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+from collections.abc import Sequence
 
 from .. import _core, _spec
 from .damper import Damper
@@ -119,7 +120,7 @@ class Model:
     def simulate(self, t_end: float, sample_rate: float | None = None, rtol: float = 1e-6,
                  atol: float = 1e-9, max_step: float | None = None, initial: dict | None = None,
                  max_steps: int = 1_000_000, method: str = "esdirk32",
-                 outputs=None) -> Result:
+                 outputs: Sequence[str] | None = None) -> Result:
         """Integrate from t = 0 to t_end [s].
 
         sample_rate [Hz] gives output on a uniform grid from the dense output; None gives the
