@@ -10,7 +10,9 @@
 //! (Hairer & Wanner, Solving ODEs II, §IV.8) so that stiff components do not
 //! inflate it.
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DVector;
+
+use crate::solver::linear::NewtonMatrix;
 
 /// A stiffly accurate ESDIRK method with an embedded method of one order less.
 #[derive(Debug, Clone)]
@@ -115,7 +117,7 @@ pub fn step(
     y0: &DVector<f64>,
     k1: &DVector<f64>,
     h: f64,
-    newton: &nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
+    newton: &NewtonMatrix,
     atol: f64,
     rtol: f64,
     w: &mut StepWork,
@@ -241,15 +243,11 @@ pub fn hermite(y0: &DVector<f64>, f0: &DVector<f64>, y1: &DVector<f64>, f1: &DVe
     }
 }
 
-/// The Newton matrix I − hγJ, factorized.
-pub fn newton_matrix(jac: &DMatrix<f64>, h: f64, gamma: f64) -> nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn> {
-    let n = jac.nrows();
-    (DMatrix::identity(n, n) - (h * gamma) * jac).lu()
-}
-
 /// Checks shared by the tableaux' tests.
 #[cfg(test)]
 pub(crate) mod check {
+    use nalgebra::DMatrix;
+
     use super::*;
 
     /// Residuals of the order conditions up to order 4 (the eight trees) for weights `w`
@@ -294,12 +292,21 @@ pub(crate) mod check {
         1.0 + (0..n).map(|i| tab.b[i] * k[i]).sum::<f64>()
     }
 
-    /// |x(1) − cos 1| for x'' = −x from (1, 0) in n fixed steps.
-    pub fn oscillator_error(tab: &Tableau, n: usize) -> f64 {
+    /// I − hγJ factorized, on the system reduced by `n` coordinates with p′ = v (0: whole).
+    pub fn newton_matrix(jac: &DMatrix<f64>, h: f64, gamma: f64, n: usize) -> NewtonMatrix {
+        let mut m = NewtonMatrix::new(jac.nrows(), n);
+        m.factor(jac, h * gamma);
+        m
+    }
+
+    /// |x(1) − cos 1| for x'' = −x from (1, 0) in n fixed steps, with the stage solves on the
+    /// whole system (`reduced` false) or on the speed alone.
+    pub fn oscillator_error(tab: &Tableau, n: usize, reduced: bool) -> f64 {
         let jac = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1.0, 0.0]);
         let mut rhs = |_t: f64, y: &DVector<f64>, out: &mut DVector<f64>| out.gemv(1.0, &jac, y, 0.0);
         let h = 1.0 / n as f64;
-        let lu = newton_matrix(&jac, h, tab.gamma);
+        let lu = newton_matrix(&jac, h, tab.gamma, reduced as usize);
+        assert_eq!(lu.is_reduced(), reduced);
         let mut y = DVector::from_vec(vec![1.0, 0.0]);
         let mut work = StepWork::new(2, tab.stages());
         for i in 0..n {
@@ -332,8 +339,13 @@ mod tests {
     #[test]
     fn third_order_convergence_on_a_linear_oscillator() {
         let tab = Tableau::esdirk32();
-        let (e1, e2) = (oscillator_error(&tab, 40), oscillator_error(&tab, 80));
-        let order = (e1 / e2).log2();
-        assert!((order - 3.0).abs() < 0.15, "observed order {order}");
+        for reduced in [false, true] {
+            let (e1, e2) = (oscillator_error(&tab, 40, reduced), oscillator_error(&tab, 80, reduced));
+            let order = (e1 / e2).log2();
+            assert!((order - 3.0).abs() < 0.15, "reduced {reduced}: observed order {order}");
+        }
+        // the reduced stage solves give the same steps, to round-off
+        let (whole, reduced) = (oscillator_error(&tab, 80, false), oscillator_error(&tab, 80, true));
+        assert!((whole - reduced).abs() < 1e-12, "{whole:e} against {reduced:e}");
     }
 }

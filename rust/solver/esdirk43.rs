@@ -89,7 +89,7 @@ mod tests {
     use nalgebra::{DMatrix, DVector};
 
     use crate::solver::esdirk::check::*;
-    use crate::solver::esdirk::{dense, newton_matrix, step, StepWork, Tableau};
+    use crate::solver::esdirk::{dense, step, StepWork, Tableau};
 
     #[test]
     fn order_conditions_hold() {
@@ -124,11 +124,13 @@ mod tests {
     #[test]
     fn fourth_order_convergence_on_a_linear_oscillator() {
         let tab = Tableau::esdirk43();
-        let (e1, e2) = (oscillator_error(&tab, 20), oscillator_error(&tab, 40));
-        let order = (e1 / e2).log2();
-        assert!((order - 4.0).abs() < 0.15, "observed order {order}");
-        // it beats the third-order method at the same step by far
-        assert!(e2 < 0.1 * oscillator_error(&Tableau::esdirk32(), 40), "{e2}");
+        for reduced in [false, true] {
+            let (e1, e2) = (oscillator_error(&tab, 20, reduced), oscillator_error(&tab, 40, reduced));
+            let order = (e1 / e2).log2();
+            assert!((order - 4.0).abs() < 0.15, "reduced {reduced}: observed order {order}");
+            // it beats the third-order method at the same step by far
+            assert!(e2 < 0.1 * oscillator_error(&Tableau::esdirk32(), 40, reduced), "{e2}");
+        }
     }
 
     /// The dense output between the ends of a step of size h is off by O(h⁵).
@@ -138,7 +140,7 @@ mod tests {
         let jac = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -1.0, 0.0]);
         let error = |h: f64| {
             let mut rhs = |_t: f64, y: &DVector<f64>, out: &mut DVector<f64>| out.gemv(1.0, &jac, y, 0.0);
-            let lu = newton_matrix(&jac, h, tab.gamma);
+            let lu = newton_matrix(&jac, h, tab.gamma, 1);
             let y0 = DVector::from_vec(vec![1.0, 0.0]);
             let k1 = &jac * &y0;
             let mut work = StepWork::new(2, tab.stages());

@@ -7,15 +7,15 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::driveline::system::{Mode, ModeOps, System};
 use crate::output::result::Stats;
-use crate::solver::method::{Lu, Stepper};
+use crate::solver::method::Stepper;
 
 /// A Newton contraction ratio above this asks for a fresh Jacobian at the next step.
 const REFRESH_CONTRACTION: f64 = 0.2;
 
 pub(crate) struct JacobianReuse {
     jac: Option<DMatrix<f64>>,
-    /// The Newton matrix's factorization and the step size it was made for.
-    lu: Option<(Lu, f64)>,
+    /// The step size the stepper's Newton matrix was last factorized for.
+    lu: Option<f64>,
     /// Whether a Jacobian may serve the steps after the one it was made for.
     across_steps: bool,
 }
@@ -36,16 +36,12 @@ impl JacobianReuse {
             self.lu = None;
             stepper.forget_jacobian();
         }
-        if self.lu.as_ref().map_or(true, |(_, h_lu)| *h_lu != h) {
-            self.lu = Some((stepper.newton_matrix(self.jac.as_ref().unwrap(), h), h));
+        if self.lu != Some(h) {
+            stepper.newton_matrix(self.jac.as_ref().unwrap(), h);
+            self.lu = Some(h);
             stats.factorizations += 1;
         }
         fresh
-    }
-
-    /// The factorization `prepare` made.
-    pub(crate) fn newton(&self) -> &Lu {
-        &self.lu.as_ref().unwrap().0
     }
 
     /// The next step evaluates the Jacobian afresh (a new mode, a breakpoint passed, Newton

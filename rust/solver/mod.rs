@@ -9,6 +9,7 @@ pub(crate) mod events;
 pub(crate) mod initial;
 pub(crate) mod jacobian;
 pub(crate) mod ledger;
+pub mod linear;
 pub(crate) mod method;
 pub(crate) mod modes;
 pub mod options;

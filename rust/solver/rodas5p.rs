@@ -22,9 +22,10 @@
 //! integrates the law after it. The difference's error, about √ε of f's change over a step,
 //! enters y₁ through h²·γᵢ and stays some eight orders below the step's own increment.
 
-use nalgebra::{DVector, Dyn, LU};
+use nalgebra::DVector;
 
 use crate::solver::esdirk::{error_norm, Rhs};
+use crate::solver::linear::NewtonMatrix;
 
 /// Stages.
 const S: usize = 8;
@@ -150,7 +151,7 @@ impl Work {
 /// (t0, y0). `rhs(t, y, out)` writes f(t, y) into `out`; it is evaluated only inside
 /// (t0, t0 + h]. Returns `None` when a linear solve fails.
 #[allow(clippy::too_many_arguments)]
-pub fn step(tab: &Rodas5P, rhs: &mut Rhs<'_>, t0: f64, y0: &DVector<f64>, h: f64, lu: &LU<f64, Dyn, Dyn>, atol: f64, rtol: f64, w: &mut Work) -> Option<StepResult> {
+pub fn step(tab: &Rodas5P, rhs: &mut Rhs<'_>, t0: f64, y0: &DVector<f64>, h: f64, lu: &NewtonMatrix, atol: f64, rtol: f64, w: &mut Work) -> Option<StepResult> {
     let Work { u, arg, f0, ft, scale, dense } = w;
     // f and ∂f/∂t at the start from two evaluations just inside the step, at t0 + δ and
     // t0 + 2δ: a step that starts on a source breakpoint follows the law on its right, which
@@ -227,7 +228,7 @@ mod tests {
     use nalgebra::{DMatrix, DVector};
 
     use super::*;
-    use crate::solver::esdirk::newton_matrix;
+    use crate::solver::esdirk::check::newton_matrix;
 
     /// The method in the generalized form of Hairer & Wanner (7.4): stage arguments through
     /// α (strictly lower), the Jacobian terms through β = α + Γ (Γ lower with γ on its diagonal),
@@ -384,7 +385,7 @@ mod tests {
         let jac = DMatrix::from_row_slice(2, 2, &[sigma, -omega, omega, sigma]);
         let mut rhs = |_t: f64, y: &DVector<f64>, out: &mut DVector<f64>| out.gemv(1.0, &jac, y, 0.0);
         let y0 = DVector::from_vec(vec![1.0, 0.0]);
-        let lu = newton_matrix(&jac, 1.0, tab.gamma);
+        let lu = newton_matrix(&jac, 1.0, tab.gamma, 0);
         let mut w = Work::new(2);
         step(&tab, &mut rhs, 0.0, &y0, 1.0, &lu, 1.0, 0.0, &mut w).unwrap().y1.norm()
     }
@@ -397,7 +398,7 @@ mod tests {
         let mut rhs = |t: f64, _y: &DVector<f64>, out: &mut DVector<f64>| out[0] = if t > 0.0 { 1.0 + t } else { 0.0 };
         let jac = DMatrix::zeros(1, 1);
         for h in [1e-6, 1e-2, 0.5] {
-            let lu = newton_matrix(&jac, h, tab.gamma);
+            let lu = newton_matrix(&jac, h, tab.gamma, 0);
             let mut w = Work::new(1);
             let res = step(&tab, &mut rhs, 0.0, &DVector::zeros(1), h, &lu, 1e-9, 1e-9, &mut w).unwrap();
             let exact = h + 0.5 * h * h;
@@ -435,9 +436,12 @@ mod tests {
         let mut y = y0;
         let mut w = Work::new(y.len());
         let mut rhs = |t: f64, y: &DVector<f64>, out: &mut DVector<f64>| out.copy_from(&f(t, y));
+        // the two-dimensional problems are x″ = g(t, x, x′): their solves on x′ alone
+        let positions = y.len() / 2;
         for k in 0..n {
             let t = k as f64 * h;
-            let lu = newton_matrix(&jac(t, &y), h, tab.gamma);
+            let lu = newton_matrix(&jac(t, &y), h, tab.gamma, positions);
+            assert_eq!(lu.is_reduced(), positions > 0);
             y = step(&tab, &mut rhs, t, &y, h, &lu, 1.0, 0.0, &mut w).unwrap().y1;
         }
         y
@@ -497,7 +501,7 @@ mod tests {
         let (f, jac) = duffing();
         let mut rhs = |t: f64, y: &DVector<f64>, out: &mut DVector<f64>| out.copy_from(&f(t, y));
         let y0 = DVector::from_vec(vec![1.0, 0.0]);
-        let lu = newton_matrix(&jac(0.0, &y0), h, tab.gamma);
+        let lu = newton_matrix(&jac(0.0, &y0), h, tab.gamma, 1);
         let mut w = Work::new(2);
         let res = step(&tab, &mut rhs, 0.0, &y0, h, &lu, 1.0, 0.0, &mut w).unwrap();
         let local = (&res.y1 - integrate(&f, &jac, y0.clone(), h, 200)).amax();

@@ -36,7 +36,7 @@ pub fn simulate(sys: &System, opts: &Options) -> Result<Trajectory, Error> {
 pub(crate) fn run(sys: &System, opts: &Options, sink: &mut dyn Sink) -> Result<(Stats, Vec<Event>), Error> {
     let clock = Instant::now();
     opts.validate()?;
-    let mut stepper = Stepper::new(opts.method, sys.dim());
+    let mut stepper = Stepper::new(opts.method, sys.dim(), sys.n());
     let Start { mut y, mut mode, mut ops, e0 } = start(sys, opts)?;
     let mut out = Sampler::new(sys, opts, sink, e0);
     let mut ledger = Ledger::new(out.wants_ledger());
@@ -75,7 +75,7 @@ pub(crate) fn run(sys: &System, opts: &Options, sink: &mut dyn Sink) -> Result<(
         // Stage times never reach past a source breakpoint: evaluate on its left.
         let t_left = if hit_stop && t_stop < opts.t_end { t_stop.next_down() } else { f64::INFINITY };
         let mut rhs = |tt: f64, yy: &DVector<f64>, out: &mut DVector<f64>| sys.rhs_into(tt.min(t_left), yy, &mode, &ops, out, &mut rhs_work);
-        let Some(res) = stepper.step(&mut rhs, t, &y, &k1, h, jacobian.newton(), opts) else {
+        let Some(res) = stepper.step(&mut rhs, t, &y, &k1, h, opts) else {
             stats.rejected_steps += 1;
             // A kept Jacobian gets refreshed and one more try at this h before h shrinks.
             if fresh { control.newton_failed() } else { jacobian.invalidate() }
