@@ -51,22 +51,42 @@ impl NewtonMatrix {
         let dim = jac.nrows();
         assert!(jac.ncols() == dim && self.pivots.len() == dim, "a {}×{} Jacobian for a Newton matrix of {}", dim, jac.ncols(), self.pivots.len());
         let k = if has_structure(jac, self.declared) { self.declared } else { 0 };
-        let m = dim - k;
-        (self.reduced, self.m, self.c) = (k, m, c);
-        // The reduced matrix I − c·J[k.., k..] − c²·[J[k.., ..k] 0] (k = 0: I − cJ).
-        let a = &mut self.lu[..m * m];
-        for col in 0..m {
-            for row in 0..m {
-                let diag = if row == col { 1.0 } else { 0.0 };
-                a[col * m + row] = diag - c * jac[(k + row, k + col)];
-            }
+        (self.reduced, self.m, self.c) = (k, dim - k, c);
+        // constant sizes, as in `solve_mut`
+        match self.m {
+            1 => self.factor_sized(1, jac),
+            2 => self.factor_sized(2, jac),
+            3 => self.factor_sized(3, jac),
+            4 => self.factor_sized(4, jac),
+            5 => self.factor_sized(5, jac),
+            6 => self.factor_sized(6, jac),
+            7 => self.factor_sized(7, jac),
+            8 => self.factor_sized(8, jac),
+            9 => self.factor_sized(9, jac),
+            10 => self.factor_sized(10, jac),
+            m => self.factor_sized(m, jac),
         }
-        let b = &mut self.coupling[..m * k];
+    }
+
+    #[inline(always)]
+    fn factor_sized(&mut self, m: usize, jac: &DMatrix<f64>) {
+        let (k, c) = (self.reduced, self.c);
+        let dim = m + k;
+        let j = jac.as_slice();
+        let (a, b) = (&mut self.lu[..m * m], &mut self.coupling[..m * k]);
+        // The reduced matrix I − c·J[k.., k..] − c²·[J[k.., ..k] 0] (k = 0: I − cJ), by columns.
+        for (col, a_col) in a.chunks_exact_mut(m).enumerate() {
+            for (x, &jx) in a_col.iter_mut().zip(&j[(k + col) * dim + k..(k + col + 1) * dim]) {
+                *x = -c * jx;
+            }
+            a_col[col] += 1.0;
+        }
         for col in 0..k {
-            for row in 0..m {
-                let cj = c * jac[(k + row, col)];
-                b[col * m + row] = cj;
-                a[col * m + row] -= c * cj;
+            let (a_col, b_col) = (&mut a[col * m..(col + 1) * m], &mut b[col * m..(col + 1) * m]);
+            for ((x, y), &jx) in a_col.iter_mut().zip(b_col.iter_mut()).zip(&j[col * dim + k..(col + 1) * dim]) {
+                let cj = c * jx;
+                *y = cj;
+                *x -= c * cj;
             }
         }
         self.singular = !lu_in_place(a, m, &mut self.pivots[..m]);
@@ -82,30 +102,52 @@ impl NewtonMatrix {
         if self.singular {
             return false;
         }
-        let (k, m, c) = (self.reduced, self.m, self.c);
-        let (rp, rest) = r.as_mut_slice().split_at_mut(k);
-        // (r_v, r_z) + c(Ap; Gp) r_p
-        for (col, &x) in rp.iter().enumerate() {
-            for (ri, &b) in rest.iter_mut().zip(&self.coupling[col * m..(col + 1) * m]) {
-                *ri += b * x;
-            }
-        }
-        lu_solve(&self.lu[..m * m], m, &self.pivots[..m], rest);
-        // Δp = r_p + cΔv
-        for (p, &v) in rp.iter_mut().zip(rest.iter()) {
-            *p += c * v;
+        // The size as a constant for the small systems of a driveline, so that every loop of
+        // the solve is unrolled (at these sizes the loops' own overhead is most of the work).
+        match self.m {
+            1 => self.solve_sized(1, r),
+            2 => self.solve_sized(2, r),
+            3 => self.solve_sized(3, r),
+            4 => self.solve_sized(4, r),
+            5 => self.solve_sized(5, r),
+            6 => self.solve_sized(6, r),
+            7 => self.solve_sized(7, r),
+            8 => self.solve_sized(8, r),
+            9 => self.solve_sized(9, r),
+            10 => self.solve_sized(10, r),
+            m => self.solve_sized(m, r),
         }
         true
+    }
+
+    #[inline(always)]
+    fn solve_sized(&self, m: usize, r: &mut DVector<f64>) {
+        let (k, c) = (self.reduced, self.c);
+        let (rp, x) = r.as_mut_slice().split_at_mut(k);
+        let x = &mut x[..m];
+        // (r_v, r_z) + c(Ap; Gp) r_p
+        for (&p, column) in rp.iter().zip(self.coupling.chunks_exact(m)) {
+            for (xi, &b) in x.iter_mut().zip(column) {
+                *xi += b * p;
+            }
+        }
+        lu_solve(&self.lu[..m * m], m, &self.pivots[..m], x);
+        // Δp = r_p + cΔv
+        for (p, &v) in rp.iter_mut().zip(x.iter()) {
+            *p += c * v;
+        }
     }
 }
 
 /// Whether the first n rows of `jac` are exactly [0 I 0] (row i: 1 in column n + i, else 0).
 fn has_structure(jac: &DMatrix<f64>, n: usize) -> bool {
-    (0..n).all(|i| (0..jac.ncols()).all(|j| jac[(i, j)] == if j == n + i { 1.0 } else { 0.0 }))
+    let dim = jac.nrows();
+    jac.as_slice().chunks_exact(dim).enumerate().all(|(j, col)| col[..n].iter().enumerate().all(|(i, &x)| x == if j == n + i { 1.0 } else { 0.0 }))
 }
 
 /// LU factorization with partial pivoting of the m × m column-major `a` in place (L's unit
 /// diagonal implied); false when a pivot is zero (the matrix is singular).
+#[inline(always)]
 fn lu_in_place(a: &mut [f64], m: usize, pivots: &mut [usize]) -> bool {
     let mut regular = true;
     for k in 0..m {
@@ -141,16 +183,15 @@ fn lu_in_place(a: &mut [f64], m: usize, pivots: &mut [usize]) -> bool {
 }
 
 /// x ← A⁻¹x from `lu_in_place`'s factors.
+#[inline(always)]
 fn lu_solve(lu: &[f64], m: usize, pivots: &[usize], x: &mut [f64]) {
     for (k, &p) in pivots.iter().enumerate() {
         x.swap(k, p);
     }
     for k in 0..m {
         let xk = x[k];
-        if xk != 0.0 {
-            for (xi, &l) in x[k + 1..].iter_mut().zip(&lu[k * m + k + 1..(k + 1) * m]) {
-                *xi -= l * xk;
-            }
+        for (xi, &l) in x[k + 1..].iter_mut().zip(&lu[k * m + k + 1..(k + 1) * m]) {
+            *xi -= l * xk;
         }
     }
     for k in (0..m).rev() {
