@@ -243,7 +243,8 @@ mod tests {
     #[test]
     fn the_reduced_solve_is_the_dense_one() {
         let mut rng = Rand(0x9e3779b97f4a7c15);
-        for (n, nz) in [(1, 0), (2, 0), (3, 2), (5, 1), (6, 2), (8, 0), (4, 6)] {
+        // sizes of the reduced system 1 to 10 (each its own unrolled code) and 12, 15 (the general one)
+        for (n, nz) in [(1, 0), (2, 0), (1, 2), (3, 1), (5, 0), (3, 3), (6, 1), (6, 2), (8, 1), (4, 6), (7, 5), (12, 3)] {
             let mut newton = NewtonMatrix::new(2 * n + nz, n);
             for _ in 0..20 {
                 let jac = structured(n, nz, &mut rng);
@@ -266,6 +267,7 @@ mod tests {
         stray[(1, 0)] = 1e-300;
         let mut scaled = structured(n, nz, &mut rng);
         scaled[(2, n + 2)] = 1.0 + f64::EPSILON;
+        let big = DMatrix::from_fn(13, 13, |_, _| rng.next());
         for jac in [stray, scaled, DMatrix::from_fn(2 * n + nz, 2 * n + nz, |_, _| rng.next())] {
             let err = against_dense(&jac, 0.3, &mut newton, &mut rng);
             assert!(!newton.is_reduced());
@@ -278,6 +280,10 @@ mod tests {
         let mut dense = NewtonMatrix::new(2 * n + nz, 0);
         let err = against_dense(&structured(n, nz, &mut rng), 0.3, &mut dense, &mut rng);
         assert!(!dense.is_reduced() && err < 1e-12);
+        // and above the unrolled sizes
+        let mut dense = NewtonMatrix::new(13, 0);
+        let err = against_dense(&big, 0.3, &mut dense, &mut rng);
+        assert!(!dense.is_reduced() && err < 1e-12, "{err:e}");
     }
 
     #[test]
