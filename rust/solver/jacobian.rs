@@ -15,14 +15,14 @@ const REFRESH_CONTRACTION: f64 = 0.2;
 pub(crate) struct JacobianReuse {
     jac: Option<DMatrix<f64>>,
     /// The step size the stepper's Newton matrix was last factorized for.
-    lu: Option<f64>,
+    factored_h: Option<f64>,
     /// Whether a Jacobian may serve the steps after the one it was made for.
     across_steps: bool,
 }
 
 impl JacobianReuse {
     pub(crate) fn new(across_steps: bool) -> Self {
-        JacobianReuse { jac: None, lu: None, across_steps }
+        JacobianReuse { jac: None, factored_h: None, across_steps }
     }
 
     /// Make the Newton matrix for a step of size h from (t, y) ready: a new Jacobian when the
@@ -33,12 +33,12 @@ impl JacobianReuse {
         if fresh {
             self.jac = Some(sys.jacobian(t, y, mode, ops));
             stats.jacobian_evaluations += 1;
-            self.lu = None;
+            self.factored_h = None;
             stepper.forget_jacobian();
         }
-        if self.lu != Some(h) {
+        if self.factored_h != Some(h) {
             stepper.newton_matrix(self.jac.as_ref().unwrap(), h);
-            self.lu = Some(h);
+            self.factored_h = Some(h);
             stats.factorizations += 1;
         }
         fresh
