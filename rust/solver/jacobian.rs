@@ -7,22 +7,22 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::driveline::system::{Mode, ModeOps, System};
 use crate::output::result::Stats;
-use crate::solver::method::{Lu, Stepper};
+use crate::solver::method::Stepper;
 
 /// A Newton contraction ratio above this asks for a fresh Jacobian at the next step.
 const REFRESH_CONTRACTION: f64 = 0.2;
 
 pub(crate) struct JacobianReuse {
     jac: Option<DMatrix<f64>>,
-    /// The Newton matrix's factorization and the step size it was made for.
-    lu: Option<(Lu, f64)>,
+    /// The step size the stepper's Newton matrix was last factorized for.
+    factored_h: Option<f64>,
     /// Whether a Jacobian may serve the steps after the one it was made for.
     across_steps: bool,
 }
 
 impl JacobianReuse {
     pub(crate) fn new(across_steps: bool) -> Self {
-        JacobianReuse { jac: None, lu: None, across_steps }
+        JacobianReuse { jac: None, factored_h: None, across_steps }
     }
 
     /// Make the Newton matrix for a step of size h from (t, y) ready: a new Jacobian when the
@@ -33,19 +33,15 @@ impl JacobianReuse {
         if fresh {
             self.jac = Some(sys.jacobian(t, y, mode, ops));
             stats.jacobian_evaluations += 1;
-            self.lu = None;
+            self.factored_h = None;
             stepper.forget_jacobian();
         }
-        if self.lu.as_ref().map_or(true, |(_, h_lu)| *h_lu != h) {
-            self.lu = Some((stepper.newton_matrix(self.jac.as_ref().unwrap(), h), h));
+        if self.factored_h != Some(h) {
+            stepper.newton_matrix(self.jac.as_ref().unwrap(), h);
+            self.factored_h = Some(h);
             stats.factorizations += 1;
         }
         fresh
-    }
-
-    /// The factorization `prepare` made.
-    pub(crate) fn newton(&self) -> &Lu {
-        &self.lu.as_ref().unwrap().0
     }
 
     /// The next step evaluates the Jacobian afresh (a new mode, a breakpoint passed, Newton
