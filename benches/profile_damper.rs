@@ -5,6 +5,8 @@
 //!   valgrind --tool=callgrind target/release/deps/profile_damper-* engine_start [METHOD [RTOL]]
 //!   valgrind --tool=callgrind target/release/deps/profile_damper-* engine_start_speeds [METHOD [RTOL]]
 //!   valgrind --tool=callgrind target/release/deps/profile_damper-* engine_start_metrics [METHOD]
+//!   valgrind --tool=callgrind target/release/deps/profile_damper-* engine_start_speeds_again [METHOD [RTOL]]
+//!   valgrind --tool=callgrind target/release/deps/profile_damper-* engine_start_metrics_again [METHOD]
 //!
 //! RTOL: the two-inertia damper case of benches/work_precision.py (1 s, 10 kHz output) at that
 //! rtol (default 1e-6), atol = 1e-3·rtol as in the work-precision runs; METHOD is an
@@ -13,7 +15,9 @@
 //! atol scaled with it, when given); `engine_start_speeds`: the same run recording the node
 //! speeds only (`Options::record`, what the work-precision peers write);
 //! `engine_start_metrics`: the same run through `run_batch`, metrics only (what `sweep_100`
-//! measures per case). Each prints the statistics and a digest of every output value, which
+//! measures per case). The `_again` forms build the fixture's model once more before the one
+//! they run (a sweep's second case with the same engine): their count minus the plain form's
+//! is the cost of building the model again. Each prints the statistics and a digest of every output value, which
 //! stays the same when a change to the core leaves the arithmetic bit for bit.
 
 mod fixtures;
@@ -45,6 +49,16 @@ fn report(r: &Trajectory) -> String {
 
 fn main() {
     let arg = std::env::args().nth(1).unwrap_or_else(|| "1e-6".into());
+    let (arg, again) = match arg.strip_suffix("_again") {
+        Some(plain) if plain.starts_with("engine_start") => (plain.to_string(), true),
+        _ => (arg, false),
+    };
+    let model = |fx: &fixtures::Fixture| {
+        if again {
+            drop(fx.model());
+        }
+        fx.model()
+    };
     let method: Method = std::env::args().nth(2).map_or(Ok(Default::default()), |a| a.parse()).unwrap();
     let speeds = Recorded { speed: true, ..Recorded::NONE };
     match arg.as_str() {
@@ -53,12 +67,12 @@ fn main() {
             let rtol = std::env::args().nth(3).map_or(fx.options.rtol, |a| a.parse().expect("RTOL"));
             let atol = fx.options.atol * rtol / fx.options.rtol;
             let record = if arg == "engine_start" { Recorded::ALL } else { speeds };
-            let r = simulate(&fx.model().compile().unwrap(), &Options { method, rtol, atol, record, ..fx.options }).unwrap();
+            let r = simulate(&model(&fx).compile().unwrap(), &Options { method, rtol, atol, record, ..fx.options }).unwrap();
             println!("{:?}\n{}", r.stats, report(&r));
         }
         "engine_start_metrics" => {
             let fx = fixtures::load("engine_start_2p5s");
-            let case = Case { model: fx.model(), options: Options { method, ..fx.options }, metrics: fixtures::engine_start_metrics() };
+            let case = Case { model: model(&fx), options: Options { method, ..fx.options }, metrics: fixtures::engine_start_metrics() };
             let o = run_batch(&[case], Some(1), false).unwrap().pop().unwrap().unwrap();
             let values = o.windows.iter().flat_map(|w| w.signals.iter().flat_map(|s| [s.mean, s.min, s.max, s.pp, s.rms]));
             println!("{:?}\ndigest {:016x}", o.stats, digest(values));
