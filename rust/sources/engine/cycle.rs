@@ -1,7 +1,9 @@
-//! The engine cycle, built once per engine: slider-crank kinematics, the cylinder pressure
-//! integrated over the closed part of the cycle, and the periodic tables the torque reads.
+//! The engine cycle, tabulated once per parameter set (memo.rs): slider-crank kinematics,
+//! the cylinder pressure integrated over the closed part of the cycle, and the periodic
+//! tables the torque reads.
 
 use std::f64::consts::PI;
+use std::sync::Arc;
 
 use super::params::EngineParams;
 
@@ -44,8 +46,9 @@ impl SliderCrank {
 pub(super) struct CycleTable<const C: usize> {
     pub h: f64,
     pub n: usize,
-    /// Per interval and channel, the cubic's coefficients in the local t ∈ [0, 1).
-    coef: Vec<[[f64; 4]; C]>,
+    /// Per interval and channel, the cubic's coefficients in the local t ∈ [0, 1); shared by
+    /// the clones (an Arc reads as fast as a Vec: the torque's one indirection stays one).
+    coef: Arc<[[[f64; 4]; C]]>,
 }
 
 impl<const C: usize> CycleTable<C> {
@@ -124,6 +127,7 @@ fn gcd(a: usize, b: usize) -> usize {
 }
 
 /// What the tabulation gives the engine: its geometry, the tables and the cycle integrals.
+/// A clone shares the tables.
 #[derive(Clone)]
 pub(super) struct Cycle {
     pub kin: SliderCrank,
@@ -141,9 +145,96 @@ pub(super) struct Cycle {
     pub xb_evo: f64,
 }
 
+/// Every parameter the tabulation reads, and nothing else: the memo's key (rust/sources/engine/memo.rs).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct CycleInputs {
+    pub cylinders: usize,
+    pub bore: f64,
+    pub stroke: f64,
+    pub conrod: f64,
+    pub compression_ratio: f64,
+    pub reciprocating_mass: f64,
+    pub intake_pressure: f64,
+    pub exhaust_pressure: f64,
+    pub crankcase_pressure: f64,
+    pub polytropic_compression: f64,
+    pub polytropic_expansion: f64,
+    pub wiebe_a: f64,
+    pub wiebe_m: f64,
+    pub combustion_start: f64,
+    pub combustion_duration: f64,
+}
+
+impl CycleInputs {
+    pub fn of(p: &EngineParams) -> Self {
+        CycleInputs {
+            cylinders: p.cylinders,
+            bore: p.bore,
+            stroke: p.stroke,
+            conrod: p.conrod,
+            compression_ratio: p.compression_ratio,
+            reciprocating_mass: p.reciprocating_mass,
+            intake_pressure: p.intake_pressure,
+            exhaust_pressure: p.exhaust_pressure,
+            crankcase_pressure: p.crankcase_pressure,
+            polytropic_compression: p.polytropic_compression,
+            polytropic_expansion: p.polytropic_expansion,
+            wiebe_a: p.wiebe_a,
+            wiebe_m: p.wiebe_m,
+            combustion_start: p.combustion_start,
+            combustion_duration: p.combustion_duration,
+        }
+    }
+
+    /// The exact bits of every field (destructured, so a field added is a field keyed).
+    fn bits(&self) -> [u64; 15] {
+        let CycleInputs {
+            cylinders,
+            bore,
+            stroke,
+            conrod,
+            compression_ratio,
+            reciprocating_mass,
+            intake_pressure,
+            exhaust_pressure,
+            crankcase_pressure,
+            polytropic_compression,
+            polytropic_expansion,
+            wiebe_a,
+            wiebe_m,
+            combustion_start,
+            combustion_duration,
+        } = *self;
+        [
+            cylinders as u64,
+            bore.to_bits(),
+            stroke.to_bits(),
+            conrod.to_bits(),
+            compression_ratio.to_bits(),
+            reciprocating_mass.to_bits(),
+            intake_pressure.to_bits(),
+            exhaust_pressure.to_bits(),
+            crankcase_pressure.to_bits(),
+            polytropic_compression.to_bits(),
+            polytropic_expansion.to_bits(),
+            wiebe_a.to_bits(),
+            wiebe_m.to_bits(),
+            combustion_start.to_bits(),
+            combustion_duration.to_bits(),
+        ]
+    }
+}
+
+/// Equal when bit for bit equal: then the tabulation gives the same table.
+impl PartialEq for CycleInputs {
+    fn eq(&self, other: &Self) -> bool {
+        self.bits() == other.bits()
+    }
+}
+
 /// Integrate the pressure once over the cycle and tabulate the summed gas and inertia torque
 /// (validated parameters; see the engine module documentation for the model).
-pub(super) fn tabulate(p: &EngineParams) -> Cycle {
+pub(super) fn tabulate(p: &CycleInputs) -> Cycle {
     let z = p.cylinders;
     let r = 0.5 * p.stroke;
     let kin = SliderCrank { radius: r, lambda: r / p.conrod };
@@ -289,6 +380,31 @@ pub(super) fn tabulate(p: &EngineParams) -> Cycle {
         work_per_joule: w,
         mean_recip_inertia: z as f64 * mrec * mean_x1sq,
         xb_evo: wiebe(PI).0,
+    }
+}
+
+#[cfg(test)]
+impl<const C: usize> CycleTable<C> {
+    fn bits(&self) -> impl Iterator<Item = u64> + '_ {
+        [self.h.to_bits(), self.n as u64].into_iter().chain(self.coef.iter().flatten().flatten().map(|x| x.to_bits()))
+    }
+}
+
+#[cfg(test)]
+impl Cycle {
+    /// Every number of the cycle as bits, to compare two tabulations exactly.
+    pub fn bits(&self) -> Vec<u64> {
+        let scalars = [self.kin.radius, self.kin.lambda, self.area, self.v_clear, self.v_swept, self.work_per_joule, self.mean_recip_inertia, self.xb_evo];
+        let mut v: Vec<u64> = scalars.iter().map(|x| x.to_bits()).collect();
+        v.push(self.closed_n as u64);
+        v.extend(self.table.bits());
+        v.extend(self.closed.bits());
+        v
+    }
+
+    /// Whether the two hold the very same tables (not equal copies).
+    pub fn shares_tables_with(&self, other: &Cycle) -> bool {
+        Arc::ptr_eq(&self.table.coef, &other.table.coef) && Arc::ptr_eq(&self.closed.coef, &other.closed.coef)
     }
 }
 

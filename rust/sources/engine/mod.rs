@@ -24,12 +24,13 @@
 //! variation (misfire) are not modelled.
 //!
 //! The parts: [`params`] (the parameters and their checks), [`cycle`] (slider-crank
-//! kinematics and the cycle tables built once per engine), [`model`] (the four-stroke
-//! engine as a torque source: ignition latch, governor, friction) and [`harmonic`] (the
-//! order-harmonic engine).
+//! kinematics and the cycle tables), [`memo`] (those tables built once per parameter set and
+//! shared by the engines built with it), [`model`] (the four-stroke engine as a torque source:
+//! ignition latch, governor, friction) and [`harmonic`] (the order-harmonic engine).
 
 mod cycle;
 mod harmonic;
+mod memo;
 mod model;
 mod params;
 

@@ -35,6 +35,11 @@
 //!   tabulated over 720° with exact slopes at the nodes (one-sided at the kinks) and read by
 //!   cubic Hermite interpolation: one table lookup and about 20 multiplies per call,
 //!   independent of the number of cylinders.
+//! * Engines whose cycle parameters (every field the tabulation reads, bit for bit) are
+//!   equal share one table: the tables of the last few parameter sets are kept
+//!   ([`memo`](super::memo)). Only the first engine of a parameter set pays the tabulation
+//!   (about 17 M instructions); a later one, such as the next case of a sweep over the
+//!   damper, the load or the governor, costs a lookup.
 //! * Reciprocating inertia (Lagrange's equation for the crank train with the kinematics
 //!   above): with the oscillating mass m per cylinder the crank train has the angle-dependent
 //!   inertia J(θ) = Σ m·x'(θ)², and the oscillating masses act on the crank with
@@ -69,7 +74,8 @@
 use std::f64::consts::PI;
 use std::fmt;
 
-use super::cycle::{smoothstep, tabulate, Cycle, SliderCrank, FOUR_PI};
+use super::cycle::{smoothstep, Cycle, CycleInputs, SliderCrank, FOUR_PI};
+use super::memo::{CycleMemo, CYCLES};
 use super::params::EngineParams;
 use crate::error::ModelError;
 use crate::sources::{NodeState, StatePartials, TorqueSource};
@@ -106,6 +112,7 @@ fn soft_clamp(u: f64, hi: f64, w: f64) -> (f64, f64) {
 #[derive(Clone)]
 pub struct FourStrokeEngine {
     params: EngineParams,
+    /// Its tables shared by every engine of the same cycle parameters (see the memo).
     cycle: Cycle,
 }
 
@@ -136,10 +143,21 @@ struct Op {
 }
 
 impl FourStrokeEngine {
-    /// Validate `params` and tabulate the cycle. `element` names the source in errors.
+    /// Validate `params` and tabulate the cycle, or share the table of an engine built
+    /// recently with the same cycle parameters. `element` names the source in errors.
     pub fn new(element: &str, params: EngineParams) -> Result<Self, ModelError> {
+        Self::build(element, params, &CYCLES)
+    }
+
+    /// `new` with the cycle from `memo`.
+    pub(super) fn build(element: &str, params: EngineParams, memo: &CycleMemo) -> Result<Self, ModelError> {
         params.validate(element)?;
-        Ok(FourStrokeEngine { cycle: tabulate(&params), params })
+        Ok(FourStrokeEngine { cycle: memo.cycle(CycleInputs::of(&params)), params })
+    }
+
+    #[cfg(test)]
+    pub(super) fn cycle(&self) -> &Cycle {
+        &self.cycle
     }
 
     pub fn params(&self) -> &EngineParams {
