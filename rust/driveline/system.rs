@@ -231,16 +231,69 @@ impl Sparse {
     }
 }
 
+/// One row of `t` (a node in terms of p), over its nonzero entries: the node states of the
+/// sources, each sum from +0 in index order (bit for bit the dense dot product, see `Sparse`).
+#[derive(Debug, Clone)]
+enum Row {
+    /// A single entry 1: the node is one coordinate (1·x is x, so only the sum from +0 is left).
+    Unit(usize),
+    /// (coordinate, value) in index order.
+    Sum(Vec<(usize, f64)>),
+}
+
+impl Row {
+    fn new(r: &DVector<f64>) -> Self {
+        let entries: Vec<(usize, f64)> = r.iter().enumerate().filter(|(_, &x)| x != 0.0).map(|(k, &x)| (k, x)).collect();
+        match entries[..] {
+            [(k, x)] if x == 1.0 => Row::Unit(k),
+            _ => Row::Sum(entries),
+        }
+    }
+
+    /// (r·p, r·v).
+    #[inline(always)]
+    fn apply(&self, p: &[f64], v: &[f64]) -> (f64, f64) {
+        match self {
+            Row::Unit(k) => (0.0 + p[*k], 0.0 + v[*k]),
+            Row::Sum(entries) => entries.iter().fold((0.0, 0.0), |(a, w), &(k, r)| (a + r * p[k], w + r * v[k])),
+        }
+    }
+}
+
+/// A source's own row and its sensor's (None: it senses its own node, the same sums).
+#[derive(Debug, Clone)]
+struct SourceRows {
+    own: Row,
+    sensor: Option<Row>,
+}
+
+impl SourceRows {
+    fn new(s: &SourcePart) -> Self {
+        let same = s.row.iter().zip(&s.sensor_row).all(|(a, b)| a.to_bits() == b.to_bits());
+        SourceRows { own: Row::new(&s.row), sensor: (!same).then(|| Row::new(&s.sensor_row)) }
+    }
+
+    #[inline(always)]
+    fn state(&self, p: &[f64], v: &[f64]) -> NodeState {
+        let (angle, speed) = self.own.apply(p, v);
+        let (sensed_angle, sensed_speed) = self.sensor.as_ref().map_or((angle, speed), |r| r.apply(p, v));
+        NodeState { angle, speed, sensed_angle, sensed_speed }
+    }
+}
+
 /// Scratch vectors of one `rhs_into` call, kept by the caller across calls.
 #[derive(Debug, Clone)]
 pub struct RhsWork {
     f: DVector<f64>,
     scratch: DVector<f64>,
+    /// The sources' node states of the forces, read again by the stateful sources' rates.
+    states: Vec<NodeState>,
 }
 
 impl RhsWork {
     pub fn new(sys: &System) -> Self {
-        RhsWork { f: DVector::zeros(sys.n()), scratch: DVector::zeros(sys.n()) }
+        let rest = NodeState::at(0.0, 0.0);
+        RhsWork { f: DVector::zeros(sys.n()), scratch: DVector::zeros(sys.n()), states: vec![rest; sys.sources.len()] }
     }
 
     /// The generalized forces of the last `rhs_into` call with this scratch.
@@ -270,8 +323,8 @@ pub struct System {
     mass_sparse: Sparse,
     stiffness_sparse: Sparse,
     damping_sparse: Sparse,
-    /// Per source, the coordinates where its row or its sensor's row is nonzero.
-    source_support: Vec<Vec<usize>>,
+    /// Per source, its row and its sensor's over their nonzero entries.
+    source_rows: Vec<SourceRows>,
 }
 
 impl System {
@@ -292,9 +345,9 @@ impl System {
         let n = mass.nrows();
         let mass_inv = mass.clone().cholesky().map(|c| c.inverse()).unwrap_or_else(|| DMatrix::zeros(n, n));
         let (mass_sparse, stiffness_sparse, damping_sparse) = (Sparse::new(&mass), Sparse::new(&stiffness), Sparse::new(&damping));
-        let source_support = sources.iter().map(|s| (0..n).filter(|&i| s.row[i] != 0.0 || s.sensor_row[i] != 0.0).collect()).collect();
+        let source_rows = sources.iter().map(SourceRows::new).collect();
         let t_sparse = Sparse::new(&t);
-        System { node_names, t, mass, stiffness, damping, couplings, dampers, sources, n_z, breakpoints, torques, mass_inv, t_sparse, mass_sparse, stiffness_sparse, damping_sparse, source_support }
+        System { node_names, t, mass, stiffness, damping, couplings, dampers, sources, n_z, breakpoints, torques, mass_inv, t_sparse, mass_sparse, stiffness_sparse, damping_sparse, source_rows }
     }
 
     /// The node values (angles, speeds or accelerations) of reduced ones: `t`·x.
@@ -352,20 +405,12 @@ impl System {
         }
     }
 
-    /// The state of source i's node and sensed node, over the coordinates where their rows are
-    /// nonzero: `node_state` bit for bit (each sum from +0, see `Sparse`), for the right-hand side.
+    /// The state of source i's node and sensed node, over their rows' nonzero entries:
+    /// `node_state` bit for bit (each sum from +0, see `Row`), for the right-hand side.
+    #[inline(always)]
     fn node_state_of(&self, i: usize, y: &DVector<f64>) -> NodeState {
         let n = self.n();
-        let s = &self.sources[i];
-        let (row, sensor, p, v) = (s.row.as_slice(), s.sensor_row.as_slice(), &y.as_slice()[..n], &y.as_slice()[n..2 * n]);
-        let mut x = NodeState { angle: 0.0, speed: 0.0, sensed_angle: 0.0, sensed_speed: 0.0 };
-        for &k in &self.source_support[i] {
-            x.angle += row[k] * p[k];
-            x.speed += row[k] * v[k];
-            x.sensed_angle += sensor[k] * p[k];
-            x.sensed_speed += sensor[k] * v[k];
-        }
-        x
+        self.source_rows[i].state(&y.as_slice()[..n], &y.as_slice()[n..2 * n])
     }
 
     pub(crate) fn node_state(&self, s: &SourcePart, y: &DVector<f64>) -> NodeState {
@@ -398,6 +443,13 @@ impl System {
     /// `forces_into`, also keeping each source's torque (in `sources` order) in `source_torque`
     /// when it is that long: the output samples report them without evaluating them again.
     pub(crate) fn forces_and_sources_into(&self, t: f64, y: &DVector<f64>, mode: &Mode, f: &mut DVector<f64>, work: &mut DVector<f64>, source_torque: &mut [f64]) {
+        self.forces_kept(t, y, mode, f, work, source_torque, &mut []);
+    }
+
+    /// `forces_and_sources_into`, also keeping each source's node state in `states` when it is
+    /// that long (the right-hand side's source rates read them).
+    #[allow(clippy::too_many_arguments)]
+    fn forces_kept(&self, t: f64, y: &DVector<f64>, mode: &Mode, f: &mut DVector<f64>, work: &mut DVector<f64>, source_torque: &mut [f64], states: &mut [NodeState]) {
         let n = self.n();
         let (p, v) = (&y.as_slice()[..n], &y.as_slice()[n..2 * n]);
         let f = f.as_mut_slice();
@@ -417,10 +469,14 @@ impl System {
                 axpy(self.sliding_torque(mode, j, t), c.g.as_slice(), f);
             }
         }
-        let keep = source_torque.len() == self.sources.len();
+        let (keep, keep_states) = (source_torque.len() == self.sources.len(), states.len() == self.sources.len());
         for (i, s) in self.sources.iter().enumerate() {
             let z = &y.as_slice()[2 * n + s.z_offset..2 * n + s.z_offset + s.source.n_states()];
-            let tau = s.source.torque(t, self.node_state_of(i, y), z);
+            let x = self.node_state_of(i, y);
+            if keep_states {
+                states[i] = x;
+            }
+            let tau = s.source.torque(t, x, z);
             if keep {
                 source_torque[i] = tau;
             }
@@ -438,14 +494,14 @@ impl System {
     /// `rhs` written into `dy` (length dim), with preallocated scratch.
     pub fn rhs_into(&self, t: f64, y: &DVector<f64>, mode: &Mode, ops: &ModeOps, dy: &mut DVector<f64>, work: &mut RhsWork) {
         let n = self.n();
-        self.forces_into(t, y, mode, &mut work.f, &mut work.scratch);
+        self.forces_kept(t, y, mode, &mut work.f, &mut work.scratch, &mut [], &mut work.states);
         dy.rows_mut(0, n).copy_from(&y.rows(n, n));
         mat_vec(&ops.accel, work.f.as_slice(), &mut dy.as_mut_slice()[n..2 * n]);
         for (i, s) in self.sources.iter().enumerate() {
             let k = s.source.n_states();
             if k > 0 {
                 let o = 2 * n + s.z_offset;
-                s.source.state_rates(t, self.node_state_of(i, y), &y.as_slice()[o..o + k], &mut dy.as_mut_slice()[o..o + k]);
+                s.source.state_rates(t, work.states[i], &y.as_slice()[o..o + k], &mut dy.as_mut_slice()[o..o + k]);
             }
         }
     }
