@@ -107,7 +107,7 @@ impl Outputs {
     pub(crate) fn speeds(&mut self, sys: &System, s: &Sample<'_>) -> Result<(), SolverError> {
         let n = sys.n();
         sys.nodes_into(&s.y.as_slice()[n..2 * n], self.speed.as_mut_slice());
-        match self.speed.iter().position(|x| !x.is_finite()) {
+        match self.speed.as_slice().iter().position(|x| !x.is_finite()) {
             Some(i) => Err(SolverError::NonFinite { t: s.t, element: sys.node_names[i].clone() }),
             None => Ok(()),
         }
