@@ -43,6 +43,12 @@ pub(crate) struct Columns {
 impl Columns {
     pub(crate) const NONE: Columns = Columns { angle: false, accel: false, dampers: false, friction: false, sources: false };
 
+    /// Whether any column beyond the node speeds is read (a trajectory of the speeds alone
+    /// skips `Outputs::derived`).
+    fn beyond_speeds(self) -> bool {
+        self.angle || self.accel || self.dampers || self.friction || self.sources
+    }
+
     /// The columns a trajectory of these groups needs: the element torques are computed from
     /// all of them.
     pub(crate) fn of(r: Recorded) -> Columns {
@@ -100,7 +106,7 @@ impl Outputs {
     /// time, named by the node, damper or coupling, never a NaN in a result.
     pub(crate) fn evaluate(&mut self, sys: &System, s: &Sample<'_>) -> Result<(), SolverError> {
         self.speeds(sys, s)?;
-        self.derived(sys, s)
+        if self.columns.beyond_speeds() { self.derived(sys, s) } else { Ok(()) }
     }
 
     /// The node speeds alone (what the metrics' crossings read at every sample), checked finite.
