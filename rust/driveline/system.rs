@@ -171,6 +171,15 @@ pub struct ModeOps {
     pub multiplier: DMatrix<f64>,
     pub projection: DMatrix<f64>,
     pub dependent: Option<DMatrix<f64>>,
+    /// `accel`'s nonzero entries, for the right-hand side's accelerations.
+    accel_sparse: Sparse,
+}
+
+impl ModeOps {
+    fn new(stuck: Vec<usize>, accel: DMatrix<f64>, multiplier: DMatrix<f64>, projection: DMatrix<f64>, dependent: Option<DMatrix<f64>>) -> Self {
+        let accel_sparse = Sparse::new(&accel);
+        ModeOps { stuck, accel, multiplier, projection, dependent, accel_sparse }
+    }
 }
 
 /// a·b summed in index order (as nalgebra's dot for fewer than 8 entries), on plain slices:
@@ -187,20 +196,11 @@ fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
     }
 }
 
-/// out = A·x, each entry summed in column order (as nalgebra's gemv), without its generic dispatch.
-fn mat_vec(a: &DMatrix<f64>, x: &[f64], out: &mut [f64]) {
-    out.fill(0.0);
-    for (column, &xj) in a.as_slice().chunks_exact(a.nrows()).zip(x) {
-        for (o, &aij) in out.iter_mut().zip(column) {
-            *o += xj * aij;
-        }
-    }
-}
-
 /// The nonzero entries of a matrix, column by column, for the products of the right-hand side
-/// with the stiffness and damping matrices, which a chain of inertias fills sparsely. Skipping
-/// a zero entry leaves every sum bit for bit: a sum from +0 never becomes −0, so adding the
-/// ±0 product of a zero entry (with a finite state) does not change it.
+/// with the stiffness and damping matrices and a mode's accelerations, which a chain of
+/// inertias fills sparsely. Skipping a zero entry leaves every sum bit for bit: a sum from +0
+/// never becomes −0, so adding the ±0 product of a zero entry (with a finite state) does not
+/// change it.
 #[derive(Debug, Clone)]
 struct Sparse {
     rows: usize,
@@ -221,7 +221,7 @@ impl Sparse {
         Sparse { rows: a.nrows(), entries }
     }
 
-    /// out = A·x, each entry summed in column order as `mat_vec` sums it.
+    /// out = A·x, each entry summed from +0 in column order.
     fn mul(&self, x: &[f64], out: &mut [f64]) {
         debug_assert_eq!(out.len(), self.rows);
         out.fill(0.0);
@@ -496,7 +496,7 @@ impl System {
         let n = self.n();
         self.forces_kept(t, y, mode, &mut work.f, &mut work.scratch, &mut [], &mut work.states);
         dy.rows_mut(0, n).copy_from(&y.rows(n, n));
-        mat_vec(&ops.accel, work.f.as_slice(), &mut dy.as_mut_slice()[n..2 * n]);
+        ops.accel_sparse.mul(work.f.as_slice(), &mut dy.as_mut_slice()[n..2 * n]);
         for (i, s) in self.sources.iter().enumerate() {
             let k = s.source.n_states();
             if k > 0 {
@@ -565,7 +565,7 @@ impl System {
         let n = self.n();
         let stuck: Vec<usize> = (0..self.couplings.len()).filter(|&j| mode.slip[j] == Slip::Stuck).collect();
         if stuck.is_empty() {
-            return ModeOps { stuck, accel: self.mass_inv.clone(), multiplier: DMatrix::zeros(0, n), projection: DMatrix::identity(n, n), dependent: None };
+            return ModeOps::new(stuck, self.mass_inv.clone(), DMatrix::zeros(0, n), DMatrix::identity(n, n), None);
         }
         let mut g = DMatrix::zeros(n, stuck.len());
         for (k, &j) in stuck.iter().enumerate() {
@@ -583,7 +583,7 @@ impl System {
             let multiplier = &schur_inv * y.transpose();
             let accel = &self.mass_inv - &y * &multiplier;
             let projection = DMatrix::identity(n, n) - &y * &schur_inv * g.transpose();
-            return ModeOps { stuck, accel, multiplier, projection, dependent: None };
+            return ModeOps::new(stuck, accel, multiplier, projection, None);
         }
         // Pseudo-inverse on the range of the Schur complement; its null space spans the splits.
         let k = stuck.len();
@@ -600,7 +600,7 @@ impl System {
         let multiplier = &pinv * y.transpose();
         let accel = &self.mass_inv - &y * &multiplier;
         let projection = DMatrix::identity(n, n) - &y * &pinv * g.transpose();
-        ModeOps { stuck, accel, multiplier, projection, dependent: Some(DMatrix::from_columns(&null)) }
+        ModeOps::new(stuck, accel, multiplier, projection, Some(DMatrix::from_columns(&null)))
     }
 
     /// Stick every sliding coupling whose relative motion the stuck ones already lock (a
