@@ -495,7 +495,7 @@ impl System {
     pub fn rhs_into(&self, t: f64, y: &DVector<f64>, mode: &Mode, ops: &ModeOps, dy: &mut DVector<f64>, work: &mut RhsWork) {
         let n = self.n();
         self.forces_kept(t, y, mode, &mut work.f, &mut work.scratch, &mut [], &mut work.states);
-        dy.rows_mut(0, n).copy_from(&y.rows(n, n));
+        dy.as_mut_slice()[..n].copy_from_slice(&y.as_slice()[n..2 * n]);
         ops.accel_sparse.mul(work.f.as_slice(), &mut dy.as_mut_slice()[n..2 * n]);
         for (i, s) in self.sources.iter().enumerate() {
             let k = s.source.n_states();
