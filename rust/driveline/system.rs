@@ -738,6 +738,41 @@ mod tests {
     use crate::solver::simulate::{simulate, Options};
     use crate::sources::{Interp, Table};
 
+    /// The right-hand side's node states over the rows' nonzero entries are the dense products
+    /// bit for bit: a source on its own node, one on a planetary's sun sensing the carrier, and
+    /// states with signed zeros and zero speeds.
+    #[test]
+    fn sparse_node_states_are_the_dense_ones_bit_for_bit() {
+        use super::Row;
+        use crate::sources::Constant;
+        let mut m = Model::new();
+        m.inertia("c", 0.02).inertia("s", 0.035).inertia("r", 0.05).planetary("pg", "s", "c", "r", 3.133);
+        m.shaft("load", "r", "ground", 100.0, 0.3);
+        m.torque("c", Arc::new(Constant(1.0))).torque_sensed("s", "c", Arc::new(Constant(2.0)));
+        let mut two = crate::test_models::two_inertias();
+        two.torque("engine", Arc::new(Constant(3.0)));
+        for sys in [m.compile().unwrap(), two.compile().unwrap()] {
+            let dim = sys.dim();
+            let states = [
+                nalgebra::DVector::from_fn(dim, |i, _| (i as f64 + 0.5).sin() * 10.0),
+                nalgebra::DVector::from_fn(dim, |i, _| if i % 2 == 0 { -0.0 } else { 0.0 }),
+                nalgebra::DVector::from_fn(dim, |i, _| if i < sys.n() { -1e-300 } else { -0.0 }),
+            ];
+            for y in &states {
+                for (i, s) in sys.sources.iter().enumerate() {
+                    let (a, b) = (sys.node_state_of(i, y), sys.node_state(s, y));
+                    let bits = |x: crate::sources::NodeState| [x.angle, x.speed, x.sensed_angle, x.sensed_speed].map(f64::to_bits);
+                    assert_eq!(bits(a), bits(b), "source {i} at {y:?}");
+                }
+            }
+        }
+        // the sun's source senses the carrier through a row of its own; a unit row is one coordinate
+        let sys = m.compile().unwrap();
+        assert!(sys.source_rows[1].sensor.is_some() && sys.source_rows[0].sensor.is_none());
+        assert!(matches!(Row::new(&nalgebra::DVector::from_vec(vec![0.0, 1.0, -0.0])), Row::Unit(1)));
+        assert!(matches!(Row::new(&nalgebra::DVector::from_vec(vec![0.0, 2.0])), Row::Sum(ref e) if e[..] == [(1, 2.0)]));
+    }
+
     fn column(res: &crate::Trajectory, name: &str) -> Vec<f64> {
         let k = res.friction_names.iter().position(|n| n == name).unwrap();
         res.friction_torque.iter().skip(k).step_by(res.friction_names.len()).copied().collect()
