@@ -660,9 +660,16 @@ impl System {
         if out.len() != ops.stuck.len() {
             *out = DVector::zeros(ops.stuck.len());
         }
-        // The product `&ops.multiplier * f` makes (nalgebra's gemm), negated in place.
-        ops.multiplier.mul_to(f, out);
-        out.neg_mut();
+        // −(multiplier·f), each entry formed as nalgebra's gemv forms it (the first column's
+        // product, then a·x + y column by column), on plain slices.
+        let (k, m, f) = (ops.stuck.len(), ops.multiplier.as_slice(), f.as_slice());
+        for (i, o) in out.iter_mut().enumerate() {
+            let mut s = m[i] * f[0];
+            for (j, &fj) in f.iter().enumerate().skip(1) {
+                s = m[i + j * k] * fj + s;
+            }
+            *o = -s;
+        }
     }
 
     /// Torque τ coupling j applies to its first side at t, stuck or sliding.
