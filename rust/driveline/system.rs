@@ -171,6 +171,15 @@ pub struct ModeOps {
     pub multiplier: DMatrix<f64>,
     pub projection: DMatrix<f64>,
     pub dependent: Option<DMatrix<f64>>,
+    /// `accel`'s nonzero entries, for the right-hand side's accelerations.
+    accel_sparse: Sparse,
+}
+
+impl ModeOps {
+    fn new(stuck: Vec<usize>, accel: DMatrix<f64>, multiplier: DMatrix<f64>, projection: DMatrix<f64>, dependent: Option<DMatrix<f64>>) -> Self {
+        let accel_sparse = Sparse::new(&accel);
+        ModeOps { stuck, accel, multiplier, projection, dependent, accel_sparse }
+    }
 }
 
 /// a·b summed in index order (as nalgebra's dot for fewer than 8 entries), on plain slices:
@@ -187,20 +196,11 @@ fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
     }
 }
 
-/// out = A·x, each entry summed in column order (as nalgebra's gemv), without its generic dispatch.
-fn mat_vec(a: &DMatrix<f64>, x: &[f64], out: &mut [f64]) {
-    out.fill(0.0);
-    for (column, &xj) in a.as_slice().chunks_exact(a.nrows()).zip(x) {
-        for (o, &aij) in out.iter_mut().zip(column) {
-            *o += xj * aij;
-        }
-    }
-}
-
 /// The nonzero entries of a matrix, column by column, for the products of the right-hand side
-/// with the stiffness and damping matrices, which a chain of inertias fills sparsely. Skipping
-/// a zero entry leaves every sum bit for bit: a sum from +0 never becomes −0, so adding the
-/// ±0 product of a zero entry (with a finite state) does not change it.
+/// with the stiffness and damping matrices and a mode's accelerations, which a chain of
+/// inertias fills sparsely. Skipping a zero entry leaves every sum bit for bit: a sum from +0
+/// never becomes −0, so adding the ±0 product of a zero entry (with a finite state) does not
+/// change it.
 #[derive(Debug, Clone)]
 struct Sparse {
     rows: usize,
@@ -221,7 +221,7 @@ impl Sparse {
         Sparse { rows: a.nrows(), entries }
     }
 
-    /// out = A·x, each entry summed in column order as `mat_vec` sums it.
+    /// out = A·x, each entry summed from +0 in column order.
     fn mul(&self, x: &[f64], out: &mut [f64]) {
         debug_assert_eq!(out.len(), self.rows);
         out.fill(0.0);
@@ -231,16 +231,69 @@ impl Sparse {
     }
 }
 
+/// One row of `t` (a node in terms of p), over its nonzero entries: the node states of the
+/// sources, each sum from +0 in index order (bit for bit the dense dot product, see `Sparse`).
+#[derive(Debug, Clone)]
+enum Row {
+    /// A single entry 1: the node is one coordinate (1·x is x, so only the sum from +0 is left).
+    Unit(usize),
+    /// (coordinate, value) in index order.
+    Sum(Vec<(usize, f64)>),
+}
+
+impl Row {
+    fn new(r: &DVector<f64>) -> Self {
+        let entries: Vec<(usize, f64)> = r.iter().enumerate().filter(|(_, &x)| x != 0.0).map(|(k, &x)| (k, x)).collect();
+        match entries[..] {
+            [(k, x)] if x == 1.0 => Row::Unit(k),
+            _ => Row::Sum(entries),
+        }
+    }
+
+    /// (r·p, r·v).
+    #[inline(always)]
+    fn apply(&self, p: &[f64], v: &[f64]) -> (f64, f64) {
+        match self {
+            Row::Unit(k) => (0.0 + p[*k], 0.0 + v[*k]),
+            Row::Sum(entries) => entries.iter().fold((0.0, 0.0), |(a, w), &(k, r)| (a + r * p[k], w + r * v[k])),
+        }
+    }
+}
+
+/// A source's own row and its sensor's (None: it senses its own node, the same sums).
+#[derive(Debug, Clone)]
+struct SourceRows {
+    own: Row,
+    sensor: Option<Row>,
+}
+
+impl SourceRows {
+    fn new(s: &SourcePart) -> Self {
+        let same = s.row.iter().zip(&s.sensor_row).all(|(a, b)| a.to_bits() == b.to_bits());
+        SourceRows { own: Row::new(&s.row), sensor: (!same).then(|| Row::new(&s.sensor_row)) }
+    }
+
+    #[inline(always)]
+    fn state(&self, p: &[f64], v: &[f64]) -> NodeState {
+        let (angle, speed) = self.own.apply(p, v);
+        let (sensed_angle, sensed_speed) = self.sensor.as_ref().map_or((angle, speed), |r| r.apply(p, v));
+        NodeState { angle, speed, sensed_angle, sensed_speed }
+    }
+}
+
 /// Scratch vectors of one `rhs_into` call, kept by the caller across calls.
 #[derive(Debug, Clone)]
 pub struct RhsWork {
     f: DVector<f64>,
     scratch: DVector<f64>,
+    /// The sources' node states of the forces, read again by the stateful sources' rates.
+    states: Vec<NodeState>,
 }
 
 impl RhsWork {
     pub fn new(sys: &System) -> Self {
-        RhsWork { f: DVector::zeros(sys.n()), scratch: DVector::zeros(sys.n()) }
+        let rest = NodeState::at(0.0, 0.0);
+        RhsWork { f: DVector::zeros(sys.n()), scratch: DVector::zeros(sys.n()), states: vec![rest; sys.sources.len()] }
     }
 
     /// The generalized forces of the last `rhs_into` call with this scratch.
@@ -270,8 +323,8 @@ pub struct System {
     mass_sparse: Sparse,
     stiffness_sparse: Sparse,
     damping_sparse: Sparse,
-    /// Per source, the coordinates where its row or its sensor's row is nonzero.
-    source_support: Vec<Vec<usize>>,
+    /// Per source, its row and its sensor's over their nonzero entries.
+    source_rows: Vec<SourceRows>,
 }
 
 impl System {
@@ -292,9 +345,9 @@ impl System {
         let n = mass.nrows();
         let mass_inv = mass.clone().cholesky().map(|c| c.inverse()).unwrap_or_else(|| DMatrix::zeros(n, n));
         let (mass_sparse, stiffness_sparse, damping_sparse) = (Sparse::new(&mass), Sparse::new(&stiffness), Sparse::new(&damping));
-        let source_support = sources.iter().map(|s| (0..n).filter(|&i| s.row[i] != 0.0 || s.sensor_row[i] != 0.0).collect()).collect();
+        let source_rows = sources.iter().map(SourceRows::new).collect();
         let t_sparse = Sparse::new(&t);
-        System { node_names, t, mass, stiffness, damping, couplings, dampers, sources, n_z, breakpoints, torques, mass_inv, t_sparse, mass_sparse, stiffness_sparse, damping_sparse, source_support }
+        System { node_names, t, mass, stiffness, damping, couplings, dampers, sources, n_z, breakpoints, torques, mass_inv, t_sparse, mass_sparse, stiffness_sparse, damping_sparse, source_rows }
     }
 
     /// The node values (angles, speeds or accelerations) of reduced ones: `t`·x.
@@ -352,20 +405,12 @@ impl System {
         }
     }
 
-    /// The state of source i's node and sensed node, over the coordinates where their rows are
-    /// nonzero: `node_state` bit for bit (each sum from +0, see `Sparse`), for the right-hand side.
+    /// The state of source i's node and sensed node, over their rows' nonzero entries:
+    /// `node_state` bit for bit (each sum from +0, see `Row`), for the right-hand side.
+    #[inline(always)]
     fn node_state_of(&self, i: usize, y: &DVector<f64>) -> NodeState {
         let n = self.n();
-        let s = &self.sources[i];
-        let (row, sensor, p, v) = (s.row.as_slice(), s.sensor_row.as_slice(), &y.as_slice()[..n], &y.as_slice()[n..2 * n]);
-        let mut x = NodeState { angle: 0.0, speed: 0.0, sensed_angle: 0.0, sensed_speed: 0.0 };
-        for &k in &self.source_support[i] {
-            x.angle += row[k] * p[k];
-            x.speed += row[k] * v[k];
-            x.sensed_angle += sensor[k] * p[k];
-            x.sensed_speed += sensor[k] * v[k];
-        }
-        x
+        self.source_rows[i].state(&y.as_slice()[..n], &y.as_slice()[n..2 * n])
     }
 
     pub(crate) fn node_state(&self, s: &SourcePart, y: &DVector<f64>) -> NodeState {
@@ -398,6 +443,13 @@ impl System {
     /// `forces_into`, also keeping each source's torque (in `sources` order) in `source_torque`
     /// when it is that long: the output samples report them without evaluating them again.
     pub(crate) fn forces_and_sources_into(&self, t: f64, y: &DVector<f64>, mode: &Mode, f: &mut DVector<f64>, work: &mut DVector<f64>, source_torque: &mut [f64]) {
+        self.forces_kept(t, y, mode, f, work, source_torque, &mut []);
+    }
+
+    /// `forces_and_sources_into`, also keeping each source's node state in `states` when it is
+    /// that long (the right-hand side's source rates read them).
+    #[allow(clippy::too_many_arguments)]
+    fn forces_kept(&self, t: f64, y: &DVector<f64>, mode: &Mode, f: &mut DVector<f64>, work: &mut DVector<f64>, source_torque: &mut [f64], states: &mut [NodeState]) {
         let n = self.n();
         let (p, v) = (&y.as_slice()[..n], &y.as_slice()[n..2 * n]);
         let f = f.as_mut_slice();
@@ -417,10 +469,14 @@ impl System {
                 axpy(self.sliding_torque(mode, j, t), c.g.as_slice(), f);
             }
         }
-        let keep = source_torque.len() == self.sources.len();
+        let (keep, keep_states) = (source_torque.len() == self.sources.len(), states.len() == self.sources.len());
         for (i, s) in self.sources.iter().enumerate() {
             let z = &y.as_slice()[2 * n + s.z_offset..2 * n + s.z_offset + s.source.n_states()];
-            let tau = s.source.torque(t, self.node_state_of(i, y), z);
+            let x = self.node_state_of(i, y);
+            if keep_states {
+                states[i] = x;
+            }
+            let tau = s.source.torque(t, x, z);
             if keep {
                 source_torque[i] = tau;
             }
@@ -438,14 +494,14 @@ impl System {
     /// `rhs` written into `dy` (length dim), with preallocated scratch.
     pub fn rhs_into(&self, t: f64, y: &DVector<f64>, mode: &Mode, ops: &ModeOps, dy: &mut DVector<f64>, work: &mut RhsWork) {
         let n = self.n();
-        self.forces_into(t, y, mode, &mut work.f, &mut work.scratch);
-        dy.rows_mut(0, n).copy_from(&y.rows(n, n));
-        mat_vec(&ops.accel, work.f.as_slice(), &mut dy.as_mut_slice()[n..2 * n]);
+        self.forces_kept(t, y, mode, &mut work.f, &mut work.scratch, &mut [], &mut work.states);
+        dy.as_mut_slice()[..n].copy_from_slice(&y.as_slice()[n..2 * n]);
+        ops.accel_sparse.mul(work.f.as_slice(), &mut dy.as_mut_slice()[n..2 * n]);
         for (i, s) in self.sources.iter().enumerate() {
             let k = s.source.n_states();
             if k > 0 {
                 let o = 2 * n + s.z_offset;
-                s.source.state_rates(t, self.node_state_of(i, y), &y.as_slice()[o..o + k], &mut dy.as_mut_slice()[o..o + k]);
+                s.source.state_rates(t, work.states[i], &y.as_slice()[o..o + k], &mut dy.as_mut_slice()[o..o + k]);
             }
         }
     }
@@ -509,7 +565,7 @@ impl System {
         let n = self.n();
         let stuck: Vec<usize> = (0..self.couplings.len()).filter(|&j| mode.slip[j] == Slip::Stuck).collect();
         if stuck.is_empty() {
-            return ModeOps { stuck, accel: self.mass_inv.clone(), multiplier: DMatrix::zeros(0, n), projection: DMatrix::identity(n, n), dependent: None };
+            return ModeOps::new(stuck, self.mass_inv.clone(), DMatrix::zeros(0, n), DMatrix::identity(n, n), None);
         }
         let mut g = DMatrix::zeros(n, stuck.len());
         for (k, &j) in stuck.iter().enumerate() {
@@ -527,7 +583,7 @@ impl System {
             let multiplier = &schur_inv * y.transpose();
             let accel = &self.mass_inv - &y * &multiplier;
             let projection = DMatrix::identity(n, n) - &y * &schur_inv * g.transpose();
-            return ModeOps { stuck, accel, multiplier, projection, dependent: None };
+            return ModeOps::new(stuck, accel, multiplier, projection, None);
         }
         // Pseudo-inverse on the range of the Schur complement; its null space spans the splits.
         let k = stuck.len();
@@ -544,7 +600,7 @@ impl System {
         let multiplier = &pinv * y.transpose();
         let accel = &self.mass_inv - &y * &multiplier;
         let projection = DMatrix::identity(n, n) - &y * &pinv * g.transpose();
-        ModeOps { stuck, accel, multiplier, projection, dependent: Some(DMatrix::from_columns(&null)) }
+        ModeOps::new(stuck, accel, multiplier, projection, Some(DMatrix::from_columns(&null)))
     }
 
     /// Stick every sliding coupling whose relative motion the stuck ones already lock (a
@@ -604,9 +660,16 @@ impl System {
         if out.len() != ops.stuck.len() {
             *out = DVector::zeros(ops.stuck.len());
         }
-        // The product `&ops.multiplier * f` makes (nalgebra's gemm), negated in place.
-        ops.multiplier.mul_to(f, out);
-        out.neg_mut();
+        // −(multiplier·f), each entry formed as nalgebra's gemv forms it (the first column's
+        // product, then a·x + y column by column), on plain slices.
+        let (k, m, f) = (ops.stuck.len(), ops.multiplier.as_slice(), f.as_slice());
+        for (i, o) in out.iter_mut().enumerate() {
+            let mut s = m[i] * f[0];
+            for (j, &fj) in f.iter().enumerate().skip(1) {
+                s = m[i + j * k] * fj + s;
+            }
+            *o = -s;
+        }
     }
 
     /// Torque τ coupling j applies to its first side at t, stuck or sliding.
@@ -681,6 +744,41 @@ mod tests {
     use crate::driveline::model::Model;
     use crate::solver::simulate::{simulate, Options};
     use crate::sources::{Interp, Table};
+
+    /// The right-hand side's node states over the rows' nonzero entries are the dense products
+    /// bit for bit: a source on its own node, one on a planetary's sun sensing the carrier, and
+    /// states with signed zeros and zero speeds.
+    #[test]
+    fn sparse_node_states_are_the_dense_ones_bit_for_bit() {
+        use super::Row;
+        use crate::sources::Constant;
+        let mut m = Model::new();
+        m.inertia("c", 0.02).inertia("s", 0.035).inertia("r", 0.05).planetary("pg", "s", "c", "r", 3.133);
+        m.shaft("load", "r", "ground", 100.0, 0.3);
+        m.torque("c", Arc::new(Constant(1.0))).torque_sensed("s", "c", Arc::new(Constant(2.0)));
+        let mut two = crate::test_models::two_inertias();
+        two.torque("engine", Arc::new(Constant(3.0)));
+        for sys in [m.compile().unwrap(), two.compile().unwrap()] {
+            let dim = sys.dim();
+            let states = [
+                nalgebra::DVector::from_fn(dim, |i, _| (i as f64 + 0.5).sin() * 10.0),
+                nalgebra::DVector::from_fn(dim, |i, _| if i % 2 == 0 { -0.0 } else { 0.0 }),
+                nalgebra::DVector::from_fn(dim, |i, _| if i < sys.n() { -1e-300 } else { -0.0 }),
+            ];
+            for y in &states {
+                for (i, s) in sys.sources.iter().enumerate() {
+                    let (a, b) = (sys.node_state_of(i, y), sys.node_state(s, y));
+                    let bits = |x: crate::sources::NodeState| [x.angle, x.speed, x.sensed_angle, x.sensed_speed].map(f64::to_bits);
+                    assert_eq!(bits(a), bits(b), "source {i} at {y:?}");
+                }
+            }
+        }
+        // the sun's source senses the carrier through a row of its own; a unit row is one coordinate
+        let sys = m.compile().unwrap();
+        assert!(sys.source_rows[1].sensor.is_some() && sys.source_rows[0].sensor.is_none());
+        assert!(matches!(Row::new(&nalgebra::DVector::from_vec(vec![0.0, 1.0, -0.0])), Row::Unit(1)));
+        assert!(matches!(Row::new(&nalgebra::DVector::from_vec(vec![0.0, 2.0])), Row::Sum(ref e) if e[..] == [(1, 2.0)]));
+    }
 
     fn column(res: &crate::Trajectory, name: &str) -> Vec<f64> {
         let k = res.friction_names.iter().position(|n| n == name).unwrap();
