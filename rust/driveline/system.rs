@@ -249,6 +249,248 @@ impl RhsWork {
     }
 }
 
+/// Scratch of one `jacobian_into` call, kept by the caller across calls.
+#[derive(Debug, Clone)]
+pub struct JacobianWork {
+    dfdp: DMatrix<f64>,
+    dfdv: DMatrix<f64>,
+    dfdz: DMatrix<f64>,
+    /// Per damper and per source, the coordinates its partials are summed over.
+    damper_support: Vec<Vec<usize>>,
+    source_support: Vec<Vec<usize>>,
+    product: AccelProduct,
+}
+
+impl JacobianWork {
+    pub fn new(sys: &System) -> Self {
+        let n = sys.n();
+        let all: Vec<usize> = (0..n).collect();
+        // Where the products with accel take each sum from its first term (nalgebra's gemv),
+        // the sign of a zero force partial can show in the Jacobian: there every term is
+        // summed over every coordinate, as the dense sums do; elsewhere only nonzero partials
+        // count, and over a support the terms outside it are zeros.
+        let sparse = AccelProduct::skips_zeros(n, n);
+        let damper_support = sys.dampers.iter().map(|d| if sparse { (0..n).filter(|&i| d.g[i] != 0.0).collect() } else { all.clone() }).collect();
+        let source_support = if sparse { sys.source_support.clone() } else { vec![all; sys.sources.len()] };
+        JacobianWork {
+            dfdp: DMatrix::zeros(n, n),
+            dfdv: DMatrix::zeros(n, n),
+            dfdz: DMatrix::zeros(n, sys.n_z),
+            damper_support,
+            source_support,
+            product: AccelProduct::new(),
+        }
+    }
+}
+
+/// The Jacobian's products accel·B, into rows n..2n of the Jacobian, bit for bit as nalgebra's
+/// `*` forms them. nalgebra hands a product whose dimensions all exceed 5 to matrixmultiply,
+/// whose kernels (up to its depth block of 256) sum each entry over k in order from +0, with a
+/// fused multiply-add where the CPU has one (AVX2 with FMA, AVX-512, NEON) and a product and
+/// a sum elsewhere. A sum from +0 never becomes −0, so its zero terms can be skipped: the
+/// zero force partials, most of them on a chain. Other products go to nalgebra's own gemm.
+#[derive(Debug, Clone, Copy)]
+struct AccelProduct {
+    fused: bool,
+}
+
+/// matrixmultiply's depth block for f64: a deeper product sums in several passes.
+const GEMM_DEPTH_BLOCK: usize = 256;
+
+impl AccelProduct {
+    fn new() -> Self {
+        #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+        let fused = std::is_x86_feature_detected!("fma") && (std::is_x86_feature_detected!("avx2") || std::is_x86_feature_detected!("avx512f"));
+        #[cfg(target_arch = "aarch64")]
+        let fused = std::arch::is_aarch64_feature_detected!("neon");
+        #[cfg(not(any(target_arch = "x86", target_arch = "x86_64", target_arch = "aarch64")))]
+        let fused = false;
+        AccelProduct { fused }
+    }
+
+    /// Whether nalgebra multiplies an n × n accel by a B of `cols` columns in matrixmultiply
+    /// (in one depth block), whose sums this replicates with the zero terms skipped.
+    fn skips_zeros(n: usize, cols: usize) -> bool {
+        n > 5 && cols > 5 && n <= GEMM_DEPTH_BLOCK
+    }
+
+    /// jac[n.., col0..col0 + B's columns] = accel·B.
+    fn accel_times(&self, accel: &DMatrix<f64>, b: &DMatrix<f64>, jac: &mut DMatrix<f64>, col0: usize) {
+        let n = accel.nrows();
+        if !Self::skips_zeros(n, b.ncols()) {
+            jac.view_mut((n, col0), (n, b.ncols())).gemm(1.0, accel, b, 0.0);
+            return;
+        }
+        let dim = jac.nrows();
+        let out = &mut jac.as_mut_slice()[col0 * dim..(col0 + b.ncols()) * dim];
+        #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+        if self.fused {
+            // SAFETY: `fused` holds only where the CPU reports FMA.
+            unsafe { sparse_product_fma(accel.as_slice(), b.as_slice(), out, n, dim) };
+            return;
+        }
+        if self.fused {
+            sparse_product::<true>(accel.as_slice(), b.as_slice(), out, n, dim);
+        } else {
+            sparse_product::<false>(accel.as_slice(), b.as_slice(), out, n, dim);
+        }
+    }
+}
+
+/// Column j of `out` (rows n..2n of a column of `dim`) = Σ_k a[.., k]·b[k, j] over the nonzero
+/// b[k, j] in order of k, from +0, fused or not (see `AccelProduct`).
+#[inline(always)]
+fn sparse_product<const FUSED: bool>(a: &[f64], b: &[f64], out: &mut [f64], n: usize, dim: usize) {
+    for (bj, column) in b.chunks_exact(n).zip(out.chunks_exact_mut(dim)) {
+        let oj = &mut column[n..2 * n];
+        oj.fill(0.0);
+        for (&bkj, ak) in bj.iter().zip(a.chunks_exact(n)) {
+            if bkj == 0.0 {
+                continue;
+            }
+            for (o, &aik) in oj.iter_mut().zip(ak) {
+                *o = if FUSED { aik.mul_add(bkj, *o) } else { *o + aik * bkj };
+            }
+        }
+    }
+}
+
+/// `sparse_product` fused, compiled with the FMA instructions.
+#[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
+#[target_feature(enable = "fma")]
+fn sparse_product_fma(a: &[f64], b: &[f64], out: &mut [f64], n: usize, dim: usize) {
+    sparse_product::<true>(a, b, out, n, dim);
+}
+
+#[cfg(test)]
+mod jacobian_tests {
+    use nalgebra::{DMatrix, DVector};
+
+    use super::{Mode, ModeOps, Play, Slip, System};
+    use crate::test_models::{chain7, servo_rig, two_inertias, variable_damper};
+
+    /// The Jacobian as dense matrices form it: −K, minus each damper's rate·g gᵀ, plus each
+    /// source's partials times r rᵀ and r sᵀ, each block then multiplied by accel.
+    fn dense_jacobian(sys: &System, t: f64, y: &DVector<f64>, mode: &Mode, ops: &ModeOps) -> DMatrix<f64> {
+        let n = sys.n();
+        let dim = sys.dim();
+        let mut dfdp = -sys.stiffness.clone();
+        let mut dfdv = -sys.damping.clone();
+        for (d, part) in sys.dampers.iter().enumerate() {
+            let seg = &part.law.segments[mode.segment[d]];
+            let gg = &part.g * part.g.transpose();
+            dfdp -= seg.rate * &gg;
+            dfdv -= part.law.viscous * gg;
+        }
+        let mut dfdz = DMatrix::zeros(n, sys.n_z);
+        let mut jac = DMatrix::zeros(dim, dim);
+        for s in &sys.sources {
+            let x = sys.node_state(s, y);
+            let k = s.source.n_states();
+            let o = 2 * n + s.z_offset;
+            let z: Vec<f64> = y.as_slice()[o..o + k].to_vec();
+            let (da, dv) = s.source.torque_partials(t, x, &z);
+            let rr = &s.row * s.row.transpose();
+            dfdp += da * &rr;
+            dfdv += dv * rr;
+            let (dsa, dsv) = s.source.sensed_partials(t, x, &z);
+            if dsa != 0.0 || dsv != 0.0 {
+                let rs = &s.row * s.sensor_row.transpose();
+                dfdp += dsa * &rs;
+                dfdv += dsv * rs;
+            }
+            if k > 0 {
+                let sp = s.source.state_partials(t, x, &z);
+                for i in 0..k {
+                    dfdz.column_mut(s.z_offset + i).axpy(sp.dtorque_dz[i], &s.row, 1.0);
+                    for c in 0..n {
+                        jac[(o + i, c)] += sp.drate_dangle[i] * s.row[c] + sp.drate_dsensed_angle[i] * s.sensor_row[c];
+                        jac[(o + i, n + c)] += sp.drate_dspeed[i] * s.row[c] + sp.drate_dsensed_speed[i] * s.sensor_row[c];
+                    }
+                    for m in 0..k {
+                        jac[(o + i, o + m)] += sp.drate_dz[i * k + m];
+                    }
+                }
+            }
+        }
+        for i in 0..n {
+            jac[(i, n + i)] = 1.0;
+        }
+        jac.view_mut((n, 0), (n, n)).copy_from(&(&ops.accel * dfdp));
+        jac.view_mut((n, n), (n, n)).copy_from(&(&ops.accel * dfdv));
+        if sys.n_z > 0 {
+            jac.view_mut((n, 2 * n), (n, sys.n_z)).copy_from(&(&ops.accel * dfdz));
+        }
+        jac
+    }
+
+    struct Rand(u64);
+    impl Rand {
+        /// Uniform in [0, 1).
+        fn next(&mut self) -> f64 {
+            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (self.0 >> 11) as f64 / (1u64 << 53) as f64
+        }
+        fn index(&mut self, len: usize) -> usize {
+            ((self.next() * len as f64) as usize).min(len - 1)
+        }
+    }
+
+    fn engine_start() -> System {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/benches/fixtures/engine_start_2p5s.json");
+        let file: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        let spec: crate::spec::Spec = serde_json::from_value(file["spec"].clone()).unwrap();
+        spec.model().unwrap().compile().unwrap()
+    }
+
+    /// A random mode (every coupling stuck or slipping either way, any spring segment, any
+    /// plate position) and a random state around the sources' initial states.
+    fn random_case(sys: &System, rng: &mut Rand) -> (Mode, DVector<f64>) {
+        let slips = [Slip::Stuck, Slip::Forward, Slip::Backward];
+        let plays = [Play::Engaged, Play::Upper, Play::Lower, Play::Free { centre: 0.01 }];
+        let mode = Mode {
+            slip: sys.couplings.iter().map(|_| slips[rng.index(3)]).collect(),
+            segment: sys.dampers.iter().map(|d| rng.index(d.law.segments.len())).collect(),
+            play: sys.dampers.iter().map(|d| d.law.friction_torque.iter().map(|_| plays[rng.index(4)]).collect()).collect(),
+        };
+        let n = sys.n();
+        let mut y = DVector::from_fn(sys.dim(), |i, _| if i < n { 0.4 * (rng.next() - 0.5) } else { 300.0 * (rng.next() - 0.5) });
+        for s in &sys.sources {
+            for (k, z0) in s.source.initial_states().into_iter().enumerate() {
+                y[2 * n + s.z_offset + k] = z0 * (0.5 + rng.next()) + (rng.next() - 0.5);
+            }
+        }
+        (mode, y)
+    }
+
+    /// `jacobian_into` against the dense sums on the test models (the chain and the engine
+    /// start multiply through matrixmultiply, the small ones through nalgebra's gemv), in
+    /// random modes and states, with one scratch reused throughout: every bit the same,
+    /// the signs of the zeros included.
+    #[test]
+    fn the_jacobian_in_place_is_the_dense_one_bit_for_bit() {
+        let bench = servo_rig(variable_damper(), 0.05, 2e4, vec![0.0, 1.0], vec![0.0, 0.3]);
+        let systems = [two_inertias().compile().unwrap(), chain7().compile().unwrap(), bench.compile().unwrap(), engine_start()];
+        assert!(systems[1].n() > 5 && systems[3].n() > 5 && systems[3].n_z > 0 && systems[0].n() <= 5);
+        let mut rng = Rand(7);
+        for sys in &systems {
+            let mut work = super::JacobianWork::new(sys);
+            let mut jac = DMatrix::from_element(sys.dim(), sys.dim(), f64::NAN);
+            for _ in 0..200 {
+                let (mode, y) = random_case(sys, &mut rng);
+                let ops = sys.mode_ops(&mode);
+                let t = 2.5 * rng.next();
+                let dense = dense_jacobian(sys, t, &y, &mode, &ops);
+                assert!(dense.iter().all(|x| x.is_finite()));
+                sys.jacobian_into(t, &y, &mode, &ops, &mut jac, &mut work);
+                let differ = dense.iter().zip(jac.iter()).filter(|(a, b)| a.to_bits() != b.to_bits()).count();
+                assert_eq!(differ, 0, "{} of {} entries differ (n = {}) in {mode:?}", differ, jac.len(), sys.n());
+                assert_eq!(sys.jacobian(t, &y, &mode, &ops), jac);
+            }
+        }
+    }
+}
+
 #[derive(Debug, Clone)]
 pub struct System {
     pub node_names: Vec<String>,
@@ -450,42 +692,70 @@ impl System {
         }
     }
 
-    /// Analytic Jacobian ∂(dy/dt)/∂y in this mode.
+    /// Analytic Jacobian ∂(dy/dt)/∂y in this mode (allocating; see `jacobian_into`).
     pub fn jacobian(&self, t: f64, y: &DVector<f64>, mode: &Mode, ops: &ModeOps) -> DMatrix<f64> {
+        let mut jac = DMatrix::zeros(self.dim(), self.dim());
+        self.jacobian_into(t, y, mode, ops, &mut jac, &mut JacobianWork::new(self));
+        jac
+    }
+
+    /// `jacobian` written into `jac` (dim × dim), with scratch the caller keeps: the force
+    /// partials are summed over each damper's and source's support only, and the products
+    /// with `ops.accel` skip their zero terms, every entry bit for bit as the dense sums.
+    pub fn jacobian_into(&self, t: f64, y: &DVector<f64>, mode: &Mode, ops: &ModeOps, jac: &mut DMatrix<f64>, work: &mut JacobianWork) {
         let n = self.n();
-        let dim = self.dim();
-        let mut dfdp = -self.stiffness.clone();
-        let mut dfdv = -self.damping.clone();
-        for (d, part) in self.dampers.iter().enumerate() {
-            let seg = &part.law.segments[mode.segment[d]];
-            let gg = &part.g * part.g.transpose();
-            dfdp -= seg.rate * &gg;
-            dfdv -= part.law.viscous * gg;
+        let JacobianWork { dfdp, dfdv, dfdz, damper_support, source_support, product } = work;
+        for (d, &k) in dfdp.as_mut_slice().iter_mut().zip(self.stiffness.as_slice()) {
+            *d = -k;
         }
-        let mut dfdz = DMatrix::zeros(n, self.n_z);
-        let mut jac = DMatrix::zeros(dim, dim);
-        for s in &self.sources {
+        for (d, &c) in dfdv.as_mut_slice().iter_mut().zip(self.damping.as_slice()) {
+            *d = -c;
+        }
+        // Each entry takes its terms in the order of the dense sums: −K, the dampers, the
+        // sources (own row, then sensed row), each term a coefficient times g_i·g_j.
+        for ((d, part), support) in self.dampers.iter().enumerate().zip(damper_support.iter()) {
+            let (rate, viscous, g) = (part.law.segments[mode.segment[d]].rate, part.law.viscous, part.g.as_slice());
+            for &j in support {
+                for &i in support {
+                    let gg = g[i] * g[j];
+                    dfdp[(i, j)] -= rate * gg;
+                    dfdv[(i, j)] -= viscous * gg;
+                }
+            }
+        }
+        jac.fill(0.0);
+        for (s, support) in self.sources.iter().zip(source_support.iter()) {
             let x = self.node_state(s, y);
             let k = s.source.n_states();
             let o = 2 * n + s.z_offset;
-            let z: Vec<f64> = y.as_slice()[o..o + k].to_vec();
-            let (da, dv) = s.source.torque_partials(t, x, &z);
-            let rr = &s.row * s.row.transpose();
-            dfdp += da * &rr;
-            dfdv += dv * rr;
-            let (dsa, dsv) = s.source.sensed_partials(t, x, &z);
-            if dsa != 0.0 || dsv != 0.0 {
-                let rs = &s.row * s.sensor_row.transpose();
-                dfdp += dsa * &rs;
-                dfdv += dsv * rs;
+            let z = &y.as_slice()[o..o + k];
+            let (row, sensor) = (s.row.as_slice(), s.sensor_row.as_slice());
+            let (da, dv) = s.source.torque_partials(t, x, z);
+            let (dsa, dsv) = s.source.sensed_partials(t, x, z);
+            let sensed = dsa != 0.0 || dsv != 0.0;
+            for &j in support {
+                for &i in support {
+                    let rr = row[i] * row[j];
+                    dfdp[(i, j)] += da * rr;
+                    dfdv[(i, j)] += dv * rr;
+                    if sensed {
+                        let rs = row[i] * sensor[j];
+                        dfdp[(i, j)] += dsa * rs;
+                        dfdv[(i, j)] += dsv * rs;
+                    }
+                }
             }
             if k > 0 {
-                let sp = s.source.state_partials(t, x, &z);
+                let sp = s.source.state_partials(t, x, z);
                 for i in 0..k {
-                    dfdz.column_mut(s.z_offset + i).axpy(sp.dtorque_dz[i], &s.row, 1.0);
-                    for c in 0..n {
-                        jac[(o + i, c)] += sp.drate_dangle[i] * s.row[c] + sp.drate_dsensed_angle[i] * s.sensor_row[c];
-                        jac[(o + i, n + c)] += sp.drate_dspeed[i] * s.row[c] + sp.drate_dsensed_speed[i] * s.sensor_row[c];
+                    // Every coordinate, as the dense axpy: these n_z columns are few.
+                    for (c, &r) in dfdz.column_mut(s.z_offset + i).iter_mut().zip(row) {
+                        *c = sp.dtorque_dz[i] * r + 0.0;
+                    }
+                    // Outside the support each sum is a zero, and +0 plus a zero is +0.
+                    for &c in support {
+                        jac[(o + i, c)] += sp.drate_dangle[i] * row[c] + sp.drate_dsensed_angle[i] * sensor[c];
+                        jac[(o + i, n + c)] += sp.drate_dspeed[i] * row[c] + sp.drate_dsensed_speed[i] * sensor[c];
                     }
                     for m in 0..k {
                         jac[(o + i, o + m)] += sp.drate_dz[i * k + m];
@@ -496,12 +766,11 @@ impl System {
         for i in 0..n {
             jac[(i, n + i)] = 1.0;
         }
-        jac.view_mut((n, 0), (n, n)).copy_from(&(&ops.accel * dfdp));
-        jac.view_mut((n, n), (n, n)).copy_from(&(&ops.accel * dfdv));
+        product.accel_times(&ops.accel, dfdp, jac, 0);
+        product.accel_times(&ops.accel, dfdv, jac, n);
         if self.n_z > 0 {
-            jac.view_mut((n, 2 * n), (n, self.n_z)).copy_from(&(&ops.accel * dfdz));
+            product.accel_times(&ops.accel, dfdz, jac, 2 * n);
         }
-        jac
     }
 
     /// The linear maps of a stuck set (a KKT system solved by the Schur complement).

@@ -47,7 +47,7 @@ pub(crate) fn run(sys: &System, opts: &Options, sink: &mut dyn Sink) -> Result<(
         return Err(SolverError::NonFinite { t, element: "initial state".into() }.into());
     }
     let mut control = StepControl::new(sys, opts, &y, &k1, stepper.exponent(), stepper.keeps_jacobian());
-    let mut jacobian = JacobianReuse::new(stepper.keeps_jacobian());
+    let mut jacobian = JacobianReuse::new(sys, stepper.keeps_jacobian());
     let mut log = EventLog::new(opts.t_end);
     let mut stats = Stats::default();
     let mut rhs_work = RhsWork::new(sys);
