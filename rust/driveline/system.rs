@@ -288,7 +288,8 @@ impl JacobianWork {
 /// whose kernels (up to its depth block of 256) sum each entry over k in order from +0, with a
 /// fused multiply-add where the CPU has one (AVX2 with FMA, AVX-512, NEON) and a product and
 /// a sum elsewhere. A sum from +0 never becomes −0, so its zero terms can be skipped: the
-/// zero force partials, most of them on a chain. Other products go to nalgebra's own gemm.
+/// zero force partials, most of them on a chain. A smaller product, which nalgebra forms column
+/// by column (its gemv) with each sum from its first term, goes to nalgebra itself.
 #[derive(Debug, Clone, Copy)]
 struct AccelProduct {
     fused: bool,
@@ -316,23 +317,25 @@ impl AccelProduct {
 
     /// jac[n.., col0..col0 + B's columns] = accel·B.
     fn accel_times(&self, accel: &DMatrix<f64>, b: &DMatrix<f64>, jac: &mut DMatrix<f64>, col0: usize) {
-        let n = accel.nrows();
-        if !Self::skips_zeros(n, b.ncols()) {
-            jac.view_mut((n, col0), (n, b.ncols())).gemm(1.0, accel, b, 0.0);
+        let (n, cols, dim) = (accel.nrows(), b.ncols(), jac.nrows());
+        if n == 0 || cols == 0 {
             return;
         }
-        let dim = jac.nrows();
-        let out = &mut jac.as_mut_slice()[col0 * dim..(col0 + b.ncols()) * dim];
+        if !Self::skips_zeros(n, cols) {
+            jac.view_mut((n, col0), (n, cols)).gemm(1.0, accel, b, 0.0);
+            return;
+        }
+        let out = &mut jac.as_mut_slice()[col0 * dim..(col0 + cols) * dim];
+        let (a, b) = (accel.as_slice(), b.as_slice());
         #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
         if self.fused {
             // SAFETY: `fused` holds only where the CPU reports FMA.
-            unsafe { sparse_product_fma(accel.as_slice(), b.as_slice(), out, n, dim) };
-            return;
+            return unsafe { sparse_product_fma(a, b, out, n, dim) };
         }
         if self.fused {
-            sparse_product::<true>(accel.as_slice(), b.as_slice(), out, n, dim);
+            sparse_product::<true>(a, b, out, n, dim);
         } else {
-            sparse_product::<false>(accel.as_slice(), b.as_slice(), out, n, dim);
+            sparse_product::<false>(a, b, out, n, dim);
         }
     }
 }
@@ -723,7 +726,7 @@ impl System {
                 }
             }
         }
-        jac.fill(0.0);
+        jac.as_mut_slice().fill(0.0);
         for (s, support) in self.sources.iter().zip(source_support.iter()) {
             let x = self.node_state(s, y);
             let k = s.source.n_states();
