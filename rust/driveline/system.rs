@@ -341,19 +341,43 @@ impl AccelProduct {
 }
 
 /// Column j of `out` (rows n..2n of a column of `dim`) = Σ_k a[.., k]·b[k, j] over the nonzero
-/// b[k, j] in order of k, from +0, fused or not (see `AccelProduct`).
+/// b[k, j] in order of k, from +0, fused or not (see `AccelProduct`), the first term added to
+/// +0 as it comes (no separate clearing). The size is a constant for the drivelines' sizes,
+/// so that the loops over a column unroll.
 #[inline(always)]
 fn sparse_product<const FUSED: bool>(a: &[f64], b: &[f64], out: &mut [f64], n: usize, dim: usize) {
+    match n {
+        6 => sparse_product_sized::<FUSED>(a, b, out, 6, dim),
+        7 => sparse_product_sized::<FUSED>(a, b, out, 7, dim),
+        8 => sparse_product_sized::<FUSED>(a, b, out, 8, dim),
+        9 => sparse_product_sized::<FUSED>(a, b, out, 9, dim),
+        10 => sparse_product_sized::<FUSED>(a, b, out, 10, dim),
+        n => sparse_product_sized::<FUSED>(a, b, out, n, dim),
+    }
+}
+
+#[inline(always)]
+fn sparse_product_sized<const FUSED: bool>(a: &[f64], b: &[f64], out: &mut [f64], n: usize, dim: usize) {
     for (bj, column) in b.chunks_exact(n).zip(out.chunks_exact_mut(dim)) {
         let oj = &mut column[n..2 * n];
-        oj.fill(0.0);
+        let mut first = true;
         for (&bkj, ak) in bj.iter().zip(a.chunks_exact(n)) {
             if bkj == 0.0 {
+                continue;
+            }
+            if first {
+                for (o, &aik) in oj.iter_mut().zip(ak) {
+                    *o = if FUSED { aik.mul_add(bkj, 0.0) } else { aik * bkj + 0.0 };
+                }
+                first = false;
                 continue;
             }
             for (o, &aik) in oj.iter_mut().zip(ak) {
                 *o = if FUSED { aik.mul_add(bkj, *o) } else { *o + aik * bkj };
             }
+        }
+        if first {
+            oj.fill(0.0);
         }
     }
 }
