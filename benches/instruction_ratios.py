@@ -17,23 +17,16 @@ from __future__ import annotations
 import argparse
 import json
 import re
-import subprocess
 import sys
 import tempfile
 from concurrent.futures import ThreadPoolExecutor
 
 import work_precision as wp
+from timing import at_error, callgrind, profile_binary
 
 RTOLS = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10]
 PEER_RTOLS = RTOLS + [1e-11]
 C_PROGRAM = "CVODE (C)"
-
-
-def profile_binary():
-    root = wp.HERE.parent
-    subprocess.run(["cargo", "bench", "--bench", "profile_damper", "--no-run"], cwd=root, check=True, capture_output=True)
-    deps = root / "target" / "release" / "deps"
-    return max((p for p in deps.glob("profile_damper-*") if p.suffix != ".d"), key=lambda p: p.stat().st_mtime)
 
 
 def commands(case, binary, c_exe, core_exe):
@@ -54,7 +47,7 @@ def commands(case, binary, c_exe, core_exe):
 
 def count(cmd):
     with tempfile.NamedTemporaryFile(suffix=".bin") as f:
-        return wp.callgrind([f.name if c == "{out}" else c for c in cmd])
+        return callgrind([f.name if c == "{out}" else c for c in cmd])
 
 
 def table(case, counts, errors):
@@ -65,7 +58,7 @@ def table(case, counts, errors):
              "| error | " + " | ".join(mine + peers) + " | " + " | ".join(f"{p} / {m.removeprefix('hevtorsion ')}" for m in mine for p in peers) + " |",
              "|---" * (1 + len(mine) + len(peers) + len(mine) * len(peers)) + "|"]
     for target in wp.TARGETS:
-        at = {t: wp.at_error(curve[t], target) for t in mine + peers}
+        at = {t: at_error(curve[t], target) for t in mine + peers}
         cells = ["—" if at[t] is None else f"{at[t] / 1e6:.1f} M" for t in mine + peers]
         ratios = ["—" if at[m] is None or at[p] is None else f"{at[p] / at[m]:.2f}×" for m in mine for p in peers]
         lines.append(f"| {target:.0e} | " + " | ".join(cells + ratios) + " |")

@@ -18,19 +18,15 @@ measured points and divided by esdirk32's (ratios below 1: cheaper than esdirk32
 from __future__ import annotations
 
 import argparse
-import math
 import os
-import re
 import shutil
-import subprocess
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 import work_precision as wp
 from hevtorsion import dampers, scenarios
-from timing import error, median_time
+from timing import at_error, callgrind, error, median_time, profile_binary
 
 ROOT = Path(__file__).resolve().parent.parent
 RTOLS = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8]
@@ -60,31 +56,6 @@ def engine_start():
 CASES = {"damper case": damper_case, "engine start": engine_start}
 
 
-def profiler():
-    """The profile_damper binary, or None without valgrind."""
-    if shutil.which("valgrind") is None:
-        return None
-    subprocess.run(["cargo", "bench", "--bench", "profile_damper", "--no-run"], cwd=ROOT, check=True, capture_output=True)
-    return max((p for p in (ROOT / "target" / "release" / "deps").glob("profile_damper-*") if p.suffix != ".d"),
-               key=lambda p: p.stat().st_mtime)
-
-
-def instructions(binary, args) -> int:
-    with tempfile.TemporaryDirectory() as d:
-        out = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={d}/cg", str(binary), *args],
-                             capture_output=True, text=True, check=True)
-    return int(re.search(r"Collected : (\d+)", out.stderr).group(1))
-
-
-def at_error(points, target):
-    """log-linear interpolation of the cost at `target` error, None outside the measured range."""
-    pts = sorted((e, c) for e, c in points if e > 0)
-    le = [math.log(e) for e, _ in pts]
-    if not pts or not le[0] <= math.log(target) <= le[-1]:
-        return None
-    return math.exp(float(np.interp(math.log(target), le, [math.log(c) for _, c in pts])))
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
@@ -92,7 +63,7 @@ def main() -> None:
     ap.add_argument("--no-instructions", action="store_true")
     args = ap.parse_args()
     methods = args.methods.split(",")
-    binary = None if args.no_instructions else profiler()
+    binary = None if args.no_instructions or shutil.which("valgrind") is None else profile_binary()
     print(f"load average {os.getloadavg()[0]:.2f} at the start")
     for name, make in CASES.items():
         run, ref_rtol, profile_args = make()
@@ -108,7 +79,7 @@ def main() -> None:
                 run(rtol, method)  # warm
                 wall, (speeds, st) = median_time(lambda: run(rtol, method), args.repeats)
                 err = error(speeds, ref)
-                ins = instructions(binary, profile_args(rtol, method)) if binary else None
+                ins = callgrind([str(binary), *profile_args(rtol, method)]) if binary else None
                 wall_pts[method].append((err, wall))
                 if ins:
                     ins_pts[method].append((err, ins))

@@ -35,8 +35,7 @@ between its measured points (sorted by error), and are given only inside a tool'
     python benches/work_precision.py --write    # and writes tables, figures and
                                                 # benches/work_precision.json (read by targets.py)
 
-With --instructions and valgrind installed it also counts the instructions of one solve of
-hevtorsion's core and of the C program on the damper case at every rtol (callgrind), which the
+benches/instruction_ratios.py counts the instructions of the same solves (callgrind), which the
 load on a shared machine does not move.
 
 The peers are compiled here against the system's libsundials (installed with apt-get when its
@@ -61,7 +60,7 @@ from scipy.integrate import solve_ivp
 
 import hevtorsion as ht
 from hevtorsion import _core
-from timing import error, median_time
+from timing import at_error, error, median_time
 
 HERE = Path(__file__).resolve().parent
 DOCS = HERE.parent / "docs"
@@ -350,41 +349,7 @@ def run_core_peer(exe, case, rtol, atol, repeats):
 
 # ---------------------------------------------------------------- instruction counts
 
-def callgrind(cmd) -> int:
-    """Instructions executed by `cmd` under valgrind's callgrind (repeatable on a shared machine)."""
-    err = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=/dev/null", *cmd],
-                         check=True, capture_output=True, text=True).stderr
-    return int(re.search(r"refs:\s+([\d,]+)", err).group(1).replace(",", ""))
-
-
-def instruction_counts(exe) -> dict:
-    """Per tool and rtol, the instructions of one solve of the damper case: hevtorsion's core
-    through benches/profile_damper.rs (the same model and options, no Python), the C program."""
-    root = HERE.parent
-    subprocess.run(["cargo", "bench", "--bench", "profile_damper", "--no-run"], cwd=root, check=True,
-                   capture_output=True)
-    binary = max((p for p in (root / "target" / "release" / "deps").glob("profile_damper-*") if p.suffix != ".d"),
-                 key=lambda p: p.stat().st_mtime)
-    out = {}
-    for rtol in RTOLS + CVODE_EXTRA:
-        if rtol in RTOLS:
-            out[("hevtorsion", rtol)] = callgrind([str(binary), repr(rtol)])
-        with tempfile.NamedTemporaryFile(suffix=".bin") as f:
-            out[("CVODE (C)", rtol)] = callgrind([str(exe), repr(rtol), repr(1e-3 * rtol), "1", f.name])
-    return out
-
-
 # ---------------------------------------------------------------- measuring
-
-def at_error(points, target):
-    """Time of a tool at `target` error: log-log linear interpolation between its points sorted
-    by error; None outside the measured range."""
-    pts = sorted((e, w) for e, w in points if e > 0)
-    le = [math.log(e) for e, _ in pts]
-    if not pts or not le[0] <= math.log(target) <= le[-1]:
-        return None
-    return math.exp(float(np.interp(math.log(target), le, [math.log(w) for _, w in pts])))
-
 
 CVODE_CORE = "CVODE (core's equations)"
 DIFFSOL = "diffsol BDF (core's equations)"
@@ -507,26 +472,6 @@ def report(res, repeats, scipy_repeats) -> str:
     return "\n".join(lines)
 
 
-def report_counts(res, counts) -> str:
-    lines = ["Instructions of one solve of the damper case (callgrind; hevtorsion's core without Python "
-             "through `benches/profile_damper.rs`, the full trajectory recorded; its speeds, and so its errors, are "
-             "those of the speeds-only rows bit for bit), and the C program's count over hevtorsion's at equal error:", "",
-             "| rtol | hevtorsion | error | CVODE (C) | error |", "|---|---|---|---|---|"]
-    err = {(r[0], r[1]): r[3] for r in res["rows"]}
-    mine = speeds_label(METHODS[0])
-    for rtol in RTOLS + CVODE_EXTRA:
-        h = (f"{counts[('hevtorsion', rtol)] / 1e6:.1f} M | {err[(mine, rtol)]:.1e}" if ("hevtorsion", rtol) in counts else "— | —")
-        lines.append(f"| {rtol:.0e} | {h} | {counts[('CVODE (C)', rtol)] / 1e6:.1f} M | {err[('CVODE (C)', rtol)]:.1e} |")
-    lines += ["", "| error | hevtorsion | CVODE (C) / hevtorsion |", "|---|---|---|"]
-    curve = {"hevtorsion": [(err[(mine, k[1])], n) for k, n in counts.items() if k[0] == "hevtorsion"],
-             "CVODE (C)": [(err[k], n) for k, n in counts.items() if k[0] == "CVODE (C)"]}
-    for target in TARGETS:
-        base, other = at_error(curve["hevtorsion"], target), at_error(curve["CVODE (C)"], target)
-        ratio = "—" if base is None or other is None else f"{other / base:.2f}×"
-        lines.append(f"| {target:.0e} | {'—' if base is None else f'{base / 1e6:.1f} M'} | {ratio} |")
-    return "\n".join(lines)
-
-
 def figure(res, path, title):
     import matplotlib
     matplotlib.use("Agg")
@@ -558,7 +503,6 @@ def main(argv=None) -> int:
     ap.add_argument("--scipy-repeats", type=int, default=3)
     ap.add_argument("--methods", default="Radau,BDF,LSODA")
     ap.add_argument("--cases", default="damper,engine_start")
-    ap.add_argument("--instructions", action="store_true", help="add the callgrind counts of the damper case")
     args = ap.parse_args(argv)
     methods = [m for m in args.methods.split(",") if m]
     sundials()
@@ -571,8 +515,6 @@ def main(argv=None) -> int:
         else:
             results[case] = measure_engine(args.repeats, args.scipy_repeats, methods, core_exe, diffsol_exe)
         texts[case] = report(results[case], args.repeats, args.scipy_repeats)
-        if case == "damper" and args.instructions:
-            texts[case] += "\n\n" + report_counts(results[case], instruction_counts(c_exe))
         print(texts[case], flush=True)
     if args.write:
         body = (DOCS / "performance.md").read_text()
