@@ -20,6 +20,28 @@
 //! assert!(res.speed_of("carier").is_err()); // an unknown name, not a panic
 //! ```
 
+/// `$call` with `$m` bound to a literal for the sizes 1–10 of a driveline's small systems, so
+/// that an `#[inline(always)]` loop nest it calls unrolls (at these sizes the loops' own overhead
+/// is most of the work); any other size as it comes. A macro, not a function taking a closure:
+/// through a closure the sizes stopped being constants (+12 % instructions on the engine start).
+macro_rules! at_constant_size {
+    ($size:expr, |$m:ident| $call:expr) => {
+        match $size {
+            1 => { let $m = 1; $call }
+            2 => { let $m = 2; $call }
+            3 => { let $m = 3; $call }
+            4 => { let $m = 4; $call }
+            5 => { let $m = 5; $call }
+            6 => { let $m = 6; $call }
+            7 => { let $m = 7; $call }
+            8 => { let $m = 8; $call }
+            9 => { let $m = 9; $call }
+            10 => { let $m = 10; $call }
+            $m => $call,
+        }
+    };
+}
+
 pub mod analysis;
 pub mod driveline;
 pub mod error;

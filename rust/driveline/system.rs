@@ -327,25 +327,12 @@ impl JacobianWork {
 }
 
 /// jac[n..2n, col0..col0 + B's columns] = accel·B, each entry summed over the nonzero B[k, j]
-/// in order of k (most force partials of a chain are zero). Sizes of a driveline's
-/// coordinates are constants here so the loops over a column unroll.
+/// in order of k (most force partials of a chain are zero), at a constant size.
 fn accel_times(accel: &DMatrix<f64>, b: &DMatrix<f64>, jac: &mut DMatrix<f64>, col0: usize) {
     let (n, cols, dim) = (accel.nrows(), b.ncols(), jac.nrows());
     let out = &mut jac.as_mut_slice()[col0 * dim..(col0 + cols) * dim];
     let (a, b) = (accel.as_slice(), b.as_slice());
-    match n {
-        1 => accel_times_sized(a, b, out, 1, dim),
-        2 => accel_times_sized(a, b, out, 2, dim),
-        3 => accel_times_sized(a, b, out, 3, dim),
-        4 => accel_times_sized(a, b, out, 4, dim),
-        5 => accel_times_sized(a, b, out, 5, dim),
-        6 => accel_times_sized(a, b, out, 6, dim),
-        7 => accel_times_sized(a, b, out, 7, dim),
-        8 => accel_times_sized(a, b, out, 8, dim),
-        9 => accel_times_sized(a, b, out, 9, dim),
-        10 => accel_times_sized(a, b, out, 10, dim),
-        n => accel_times_sized(a, b, out, n, dim),
-    }
+    at_constant_size!(n, |n| accel_times_sized(a, b, out, n, dim));
 }
 
 #[inline(always)]

@@ -209,7 +209,7 @@ pub(crate) trait Sink {
 /// A sink that keeps every sample of the groups the options record: the trajectory
 /// `simulate` returns.
 pub(crate) struct Recorder {
-    record: Recorded,
+    /// The samples so far; `traj.recorded` says which groups it keeps.
     traj: Trajectory,
     out: Outputs,
     torque: Vec<f64>,
@@ -226,7 +226,6 @@ impl Recorder {
         let (nodes, dampers, couplings) = (sys.node_names.len(), sys.dampers.len(), sys.couplings.len());
         let energy = || column(r.energy, 1);
         Recorder {
-            record: r,
             traj: Trajectory {
                 node_names: sys.node_names.clone(),
                 damper_names: sys.dampers.iter().map(|d| d.name.clone()).collect(),
@@ -262,11 +261,11 @@ impl Recorder {
 
 impl Sink for Recorder {
     fn wants_ledger(&self) -> bool {
-        self.record.energy
+        self.traj.recorded.energy
     }
 
     fn sample(&mut self, sys: &System, s: &Sample<'_>) -> Result<(), SolverError> {
-        let r = self.record;
+        let r = self.traj.recorded;
         self.out.evaluate(sys, s)?;
         let energy = if r.energy { Some(ledger(sys, s, &mut self.out.scratch)?) } else { None };
         let out = &self.out;

@@ -52,20 +52,7 @@ impl NewtonMatrix {
         assert!(jac.ncols() == dim && self.pivots.len() == dim, "a {}×{} Jacobian for a Newton matrix of {}", dim, jac.ncols(), self.pivots.len());
         let k = if has_structure(jac, self.declared) { self.declared } else { 0 };
         (self.reduced, self.m, self.c) = (k, dim - k, c);
-        // constant sizes, as in `solve_mut`
-        match self.m {
-            1 => self.factor_sized(1, jac),
-            2 => self.factor_sized(2, jac),
-            3 => self.factor_sized(3, jac),
-            4 => self.factor_sized(4, jac),
-            5 => self.factor_sized(5, jac),
-            6 => self.factor_sized(6, jac),
-            7 => self.factor_sized(7, jac),
-            8 => self.factor_sized(8, jac),
-            9 => self.factor_sized(9, jac),
-            10 => self.factor_sized(10, jac),
-            m => self.factor_sized(m, jac),
-        }
+        at_constant_size!(self.m, |m| self.factor_sized(m, jac));
     }
 
     #[inline(always)]
@@ -104,19 +91,7 @@ impl NewtonMatrix {
         }
         // The size as a constant for the small systems of a driveline, so that every loop of
         // the solve is unrolled (at these sizes the loops' own overhead is most of the work).
-        match self.m {
-            1 => self.solve_sized(1, r),
-            2 => self.solve_sized(2, r),
-            3 => self.solve_sized(3, r),
-            4 => self.solve_sized(4, r),
-            5 => self.solve_sized(5, r),
-            6 => self.solve_sized(6, r),
-            7 => self.solve_sized(7, r),
-            8 => self.solve_sized(8, r),
-            9 => self.solve_sized(9, r),
-            10 => self.solve_sized(10, r),
-            m => self.solve_sized(m, r),
-        }
+        at_constant_size!(self.m, |m| self.solve_sized(m, r));
         true
     }
 
