@@ -43,8 +43,8 @@ pub(crate) struct Columns {
 impl Columns {
     pub(crate) const NONE: Columns = Columns { angle: false, accel: false, dampers: false, friction: false, sources: false };
 
-    /// Whether any column beyond the node speeds is read (a trajectory of the speeds alone
-    /// skips `Outputs::derived`).
+    /// Whether any column beyond the node speeds is read (`Outputs::derived` has nothing to do
+    /// otherwise).
     fn beyond_speeds(self) -> bool {
         self.angle || self.accel || self.dampers || self.friction || self.sources
     }
@@ -106,7 +106,7 @@ impl Outputs {
     /// time, named by the node, damper or coupling, never a NaN in a result.
     pub(crate) fn evaluate(&mut self, sys: &System, s: &Sample<'_>) -> Result<(), SolverError> {
         self.speeds(sys, s)?;
-        if self.columns.beyond_speeds() { self.derived(sys, s) } else { Ok(()) }
+        self.derived(sys, s)
     }
 
     /// The node speeds alone (what the metrics' crossings read at every sample), checked finite.
@@ -125,6 +125,9 @@ impl Outputs {
             if wanted { col } else { &[] }
         }
         let c = self.columns;
+        if !c.beyond_speeds() {
+            return Ok(());
+        }
         let n = sys.n();
         let p = s.y.rows(0, n);
         let v = s.y.rows(n, n);
