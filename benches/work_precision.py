@@ -21,8 +21,8 @@ functions, terminal events and a restart after the core's mode change at each).
 hevtorsion runs once per method of METHODS (the `method=` option of simulate), recording the node
 speeds only (`outputs=("speed",)`), the output every peer writes: rows "hevtorsion <method>
 (speeds)". One more row set, "hevtorsion esdirk32 (full trajectory)", is the default call that
-records everything (angles, accelerations, damper, friction and element torques, the energy
-ledger), what a user who reads the whole result pays. Every tool runs
+records every group but the energy ledger (angles, accelerations, damper, friction and element
+torques), what a user who reads the whole result pays. Every tool runs
 at rtol 1e-3 … 1e-10 (CVODE and diffsol also at 1e-11, to reach an error of 1e-8). The error of
 a run is the largest speed difference over the grid and the nodes against a reference (CVODE on
 the core's equations at rtol 1e-12), relative to the largest speed. Times are medians of
@@ -106,7 +106,7 @@ def model() -> ht.Model:
 
 
 def run_hevtorsion(m, rtol, method, outputs=SPEEDS):
-    """The damper case's speeds and counts; outputs=None records everything (the default)."""
+    """The damper case's speeds and counts; outputs=None records the default groups (all but the ledger)."""
     r = m.simulate(t_end=T_END, sample_rate=(N_OUT - 1) / T_END, rtol=rtol, atol=1e-3 * rtol, method=method,
                    outputs=outputs)
     return np.column_stack([r.speed("engine"), r.speed("carrier")]), core_counts(r.stats)
@@ -256,7 +256,7 @@ def engine_grid(options):
 
 
 def run_hevtorsion_engine(case, rtol, method, outputs=SPEEDS):
-    """The engine start's speeds and counts; outputs=None records everything (the default)."""
+    """The engine start's speeds and counts; outputs=None records the default groups (all but the ledger)."""
     spec, options = case
     options = {**options, "rtol": rtol, "atol": 1e-2 * rtol, "method": method}
     if outputs is not None:
@@ -445,7 +445,7 @@ def report(res, repeats, scipy_repeats) -> str:
     rows, tools = res["rows"], list(dict.fromkeys(r[0] for r in res["rows"]))
     lines = [res["reference"] + f" Medians of {repeats} solves (scipy: {scipy_repeats}, or 1 where a solve "
              "takes over 2 s). \"(speeds)\": hevtorsion records the node speeds only, as every peer writes them; "
-             "\"(full trajectory)\": the default call, every output group recorded.", "",
+             "\"(full trajectory)\": the default call, every output group but the energy ledger recorded.", "",
              "| tool | rtol | wall time | max speed error | steps | events | RHS evals | Jacobians | factorizations |",
              "|---|---|---|---|---|---|---|---|---|"]
     for tool in tools:

@@ -566,9 +566,9 @@ mod tests {
     }
 
     #[test]
-    fn outputs_name_the_groups_recorded_and_default_to_all() {
+    fn outputs_name_the_groups_recorded_and_default_to_all_but_the_ledger() {
         let opts = |json: &str| read::<RunSpec>(json).unwrap().options().unwrap().record;
-        assert_eq!(opts(r#"{"t_end": 1.0}"#), Recorded::ALL);
+        assert_eq!(opts(r#"{"t_end": 1.0}"#), Recorded { energy: false, ..Recorded::ALL });
         assert_eq!(opts(r#"{"t_end": 1.0, "outputs": ["speed", "energy"]}"#), Recorded { speed: true, energy: true, ..Recorded::NONE });
     }
 }

@@ -91,7 +91,7 @@ def test_simulate_writes_the_result_of_an_in_process_run(tmp_path, capsys, text)
     out = tmp_path / "out"
     assert cli.main(["simulate", str(path), "--out", str(out)]) == 0
     assert "wrote" in capsys.readouterr().out
-    res = files.load(path).run()
+    res = files.load(path).run(outputs=ht.OUTPUTS)   # the CLI records every group
     columns = res.columns()
     npz = np.load(out / "result.npz")
     assert list(npz.files) == list(columns)

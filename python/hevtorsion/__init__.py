@@ -13,7 +13,7 @@ from .driveline.machines import CarrierControl, Engine, HarmonicEngine, IdleGove
 from .analysis.modal import Campbell, Modal, campbell
 from .driveline.model import Model
 from .zhang2024.optimize import optimize_damper
-from .results.result import Energy, Event, Result
+from .results.result import OUTPUTS, Energy, Event, Result
 from .driveline.sources import Constant, Harmonic, Servo, Table
 from .scenario import Scenario
 from .analysis.sweep import SweepResult
@@ -27,7 +27,7 @@ __all__ = [
     "Constant", "Table", "Harmonic", "Servo",
     "CarrierControl", "Engine", "IdleGovernor", "HarmonicEngine", "Motor", "SpeedControl", "TorqueCommand", "RoadLoad",
     "Modal", "Campbell", "campbell", "Scenario",
-    "Result", "Event", "Energy", "torsion_test", "BenchResult",
+    "Result", "Event", "Energy", "OUTPUTS", "torsion_test", "BenchResult",
     "sweep", "SweepResult", "optimize_damper",
     "ModelError", "SolverError", "deg", "rpm", "to_deg", "to_rpm",
     "dampers", "lever", "metrics", "powertrain", "realism", "scenarios", "windows",

@@ -92,9 +92,10 @@ def simulate(spec: dict[str, Any], options: dict[str, Any]) -> dict[str, Any]:
     torque (n, elements): each element's torque, first node to second (docs/conventions.md),
     events [(t, element, before, after)], stats {str: int | float},
     energy {kinetic, potential, viscous, friction, source, residual: (n,)},
-    outputs [str]: the groups recorded. options["outputs"] (optional, absent: all) lists the
-    groups to record, "angle", "speed", "accel", "dampers", "friction", "source_torque",
-    "torques", "energy"; a group not recorded has 0 rows (energy terms 0 values).
+    outputs [str]: the groups recorded. options["outputs"] (optional, absent: all but
+    "energy") lists the groups to record, "angle", "speed", "accel", "dampers", "friction",
+    "source_torque", "torques", "energy"; a group not recorded has 0 rows (energy terms 0
+    values).
     """
     ...
 

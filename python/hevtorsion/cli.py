@@ -22,7 +22,7 @@ from .design.bench import torsion_test
 from .driveline.damper import Damper
 from .design.disc_spring import PRESSURE_MODELS, ClampDesign, DiscSpring, deflection_for_hysteresis, effective_radius
 from .errors import ModelError, SolverError
-from .results.result import Result
+from .results.result import OUTPUTS, Result
 
 # --- simulate -----------------------------------------------------------------------------------
 
@@ -48,7 +48,7 @@ def _simulate(args) -> int:
                          "[scenario] file")
     if args.plot:
         _matplotlib()
-    res = case.run()
+    res = case.run(outputs=OUTPUTS)   # the file holds every column, the summary the ledger's residual
     out = pathlib.Path(args.out or f"hevtorsion-{pathlib.Path(args.file).stem}")
     out.mkdir(parents=True, exist_ok=True)
     written = _write_result(res, out)

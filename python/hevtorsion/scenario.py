@@ -136,7 +136,8 @@ class Scenario:
     def run(self, *, outputs: Sequence[str] | None = None, **options) -> Result:
         """The model simulated to t_end from the initial state; `options` override the
         scenario's (sample_rate, rtol, atol, max_step, max_steps) or add `Model.simulate`'s
-        (method). outputs names the groups to record (`Model.simulate`), all by default;
+        (method). outputs names the groups to record (`Model.simulate`), by default all but
+        the energy ledger;
         outputs=("speed",) is the cheapest run that still finds speed windows."""
         opts = dict(t_end=self.t_end, sample_rate=self.sample_rate, rtol=self.rtol, atol=self.atol,
                     initial=self.initial)

@@ -379,7 +379,7 @@ mod tests {
     #[test]
     fn a_recorder_keeps_only_the_groups_selected() {
         let sys = two_inertias().compile().unwrap();
-        let opts = Options { t_end: 0.3, sample_rate: Some(5000.0), ..Default::default() };
+        let opts = Options { t_end: 0.3, sample_rate: Some(5000.0), record: Recorded::ALL, ..Default::default() };
         let full = simulate(&sys, &opts).unwrap();
         let record = Recorded { speed: true, dampers: true, energy: true, ..Recorded::NONE };
         let some = simulate(&sys, &Options { record, ..opts.clone() }).unwrap();

@@ -15,8 +15,8 @@ pub struct Options {
     /// (node, angle, speed); nodes not given start at rest at 0 as far as the constraints allow.
     pub initial: Vec<(String, f64, f64)>,
     pub method: Method,
-    /// The output groups a trajectory records (all by default); `t`, the statistics and the
-    /// events always.
+    /// The output groups a trajectory records (`Recorded::DEFAULT`: all but the energy
+    /// ledger, unless told); `t`, the statistics and the events always.
     pub record: Recorded,
 }
 
@@ -89,6 +89,10 @@ pub struct Recorded {
 impl Recorded {
     pub const ALL: Recorded = Recorded { angle: true, speed: true, accel: true, dampers: true, friction: true, source_torque: true, torques: true, energy: true };
     pub const NONE: Recorded = Recorded { angle: false, speed: false, accel: false, dampers: false, friction: false, source_torque: false, torques: false, energy: false };
+    /// What a run records unless told: every group but the energy ledger, which is a check on
+    /// the integration (its quadrature costs three force evaluations a step and two energies a
+    /// sample, 8 % of an engine start's work) and is recorded when asked for.
+    pub const DEFAULT: Recorded = Recorded { energy: false, ..Recorded::ALL };
     /// The groups' names, as the spec's `outputs` lists them.
     pub const NAMES: [&'static str; 8] = ["angle", "speed", "accel", "dampers", "friction", "source_torque", "torques", "energy"];
 
@@ -121,7 +125,7 @@ impl Recorded {
 
 impl Default for Recorded {
     fn default() -> Self {
-        Recorded::ALL
+        Recorded::DEFAULT
     }
 }
 
@@ -136,7 +140,7 @@ impl Default for Options {
             max_steps: 1_000_000,
             initial: Vec::new(),
             method: Method::default(),
-            record: Recorded::ALL,
+            record: Recorded::DEFAULT,
         }
     }
 }

@@ -5,7 +5,7 @@ use std::sync::Arc;
 use crate::driveline::damper::{Damper, FrictionElement, Spring};
 use crate::driveline::model::Model;
 use crate::output::result::Trajectory;
-use crate::solver::simulate::{simulate, Method, Options};
+use crate::solver::simulate::{simulate, Method, Options, Recorded};
 use crate::sources::{Constant, NodeState, TorqueSource};
 use crate::test_models::servo_rig;
 
@@ -65,7 +65,7 @@ fn energy_ledger_closes() {
     m.shaft("g", "c", "ground", 0.0, 0.2);
     m.torque("a", Arc::new(crate::sources::Harmonic::new("h", 20.0, vec![30.0], vec![60.0], vec![0.0]).unwrap()));
     let sys = m.compile().unwrap();
-    let res = simulate(&sys, &Options { t_end: 1.0, rtol: 1e-9, atol: 1e-11, ..Default::default() }).unwrap();
+    let res = simulate(&sys, &Options { t_end: 1.0, rtol: 1e-9, atol: 1e-11, record: Recorded::ALL, ..Default::default() }).unwrap();
     let throughput = res.energy.source.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     let worst = res.energy.residual.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     assert!(throughput > 1.0);
@@ -182,7 +182,7 @@ fn an_initial_state_with_infinite_energy_is_a_model_error() {
     }
 }
 
-/// A state that stays finite while its energy overflows is a SolverError naming the time,
+/// A state that stays finite while its energy (recorded) overflows is a SolverError naming the time,
 /// never a result holding NaN.
 #[test]
 fn energy_overflowing_in_time_is_a_solver_error() {
@@ -190,7 +190,7 @@ fn energy_overflowing_in_time_is_a_solver_error() {
     m.inertia("a", 1.0).torque("a", Arc::new(Constant(1e160)));
     let sys = m.compile().unwrap();
     // 5e307 J at the start; the torque doubles the speed within 1e-6 s
-    let opts = Options { t_end: 1e-3, initial: vec![("a".into(), 1e150, 1e154)], ..Default::default() };
+    let opts = Options { t_end: 1e-3, initial: vec![("a".into(), 1e150, 1e154)], record: Recorded::ALL, ..Default::default() };
     match simulate(&sys, &opts) {
         Err(crate::Error::Solver(e @ crate::SolverError::NonFinite { .. })) => assert!(e.to_string().contains("t = "), "{e}"),
         other => panic!("expected SolverError::NonFinite, got {other:?}"),

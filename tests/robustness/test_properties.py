@@ -60,7 +60,7 @@ def test_a_valid_model_simulates_with_a_closed_ledger_or_fails_in_time(recipe, t
         initial[node] = (data.draw(st.floats(-1.0, 1.0)), data.draw(st.floats(-100.0, 100.0)))
     try:
         res = m.simulate(t_end=t_end, sample_rate=sample_rate, rtol=RTOL, atol=ATOL,
-                         initial=initial, max_steps=20_000)
+                         initial=initial, max_steps=20_000, outputs=ht.OUTPUTS)
     except ht.SolverError as err:
         event(f"SolverError: {str(err).split(' ')[0]} {str(err).split(' ')[1]}")
         solver_error_names_the_time(err)
@@ -305,7 +305,7 @@ def test_a_scenario_runs_with_a_closed_ledger_or_refuses_its_parameters(which, d
         assert "scenario" in str(err)
         return
     try:
-        res = sc.run(sample_rate=2000.0, rtol=RTOL, atol=ATOL)
+        res = sc.run(sample_rate=2000.0, rtol=RTOL, atol=ATOL, outputs=ht.OUTPUTS)
     except ht.SolverError as err:
         solver_error_names_the_time(err)
         return

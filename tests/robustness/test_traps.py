@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 import hevtorsion as ht
+OUTPUTS = ht.OUTPUTS   # the determinism checks compare every column, the ledger included
 from hevtorsion._core import MAX_OUTPUT_VALUES
 
 DEADLINE = 60.0     # [s] for one trap, far above what any takes (< 2 s)
@@ -172,7 +173,7 @@ def test_extreme_ranges_complete_or_fail_clearly(J, k, H):
          .damper("engine", "gearbox", d, name="d").shaft("gearbox", "ground", 1e3, 5.0)
          .torque("engine", ht.Harmonic(mean=20.0, amplitudes=[150.0], omegas=[100.0])))
     try:
-        res = m.simulate(t_end=0.5, max_steps=MAX_STEPS)
+        res = m.simulate(t_end=0.5, max_steps=MAX_STEPS, outputs=ht.OUTPUTS)
     except ht.SolverError as err:
         assert "t = " in str(err)
         return
@@ -197,7 +198,7 @@ def test_an_output_beyond_the_limit_is_refused_up_front_with_the_sizes():
     with pytest.raises(ht.ModelError) as info:
         m.simulate(t_end=3600.0, sample_rate=1e6)
     msg = str(info.value)
-    columns = 4 * 1 + 1 + 7      # angle, speed, accel, source torque of one node, the shaft's torque, the ledger and t
+    columns = 4 * 1 + 1 + 1      # angle, speed, accel, source torque of one node, the shaft's torque and t (no ledger by default)
     assert "sample_rate" in msg and "t_end = 3600" in msg
     asked, limit = re.search(r"gives ([0-9.e+-]+) output values \(> ([0-9.e+-]+)\)", msg).groups()
     assert float(asked) == pytest.approx((3600.0 * 1e6 + 1) * columns, rel=1e-3)
@@ -231,13 +232,13 @@ def identical(a: dict, b: dict) -> None:
 
 
 def test_results_are_bit_identical_across_processes(tmp_path):
-    here = arrays(driveline().simulate(t_end=0.3, sample_rate=5000.0))
+    here = arrays(driveline().simulate(t_end=0.3, sample_rate=5000.0, outputs=OUTPUTS))
     out = tmp_path / "other.npz"
     program = textwrap.dedent(f"""
         import sys, numpy as np
         sys.path.insert(0, {str(__file__.rsplit('/', 1)[0])!r})
-        from test_traps import arrays, driveline
-        np.savez({str(out)!r}, **arrays(driveline().simulate(t_end=0.3, sample_rate=5000.0)))
+        from test_traps import OUTPUTS, arrays, driveline
+        np.savez({str(out)!r}, **arrays(driveline().simulate(t_end=0.3, sample_rate=5000.0, outputs=OUTPUTS)))
     """)
     subprocess.run([sys.executable, "-c", program], check=True, timeout=DEADLINE)
     with np.load(out) as other:
@@ -245,7 +246,7 @@ def test_results_are_bit_identical_across_processes(tmp_path):
 
 
 def test_concurrent_simulations_from_threads_equal_serial_ones():
-    cases = [dict(t_end=0.2, sample_rate=rate) for rate in (2000.0, 3000.0, 5000.0, 7000.0)]
+    cases = [dict(t_end=0.2, sample_rate=rate, outputs=OUTPUTS) for rate in (2000.0, 3000.0, 5000.0, 7000.0)]
     serial = [arrays(driveline().simulate(**c)) for c in cases]
     with ThreadPoolExecutor(max_workers=4) as pool:
         threaded = list(pool.map(lambda c: arrays(driveline().simulate(**c)), cases * 2))

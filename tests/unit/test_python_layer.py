@@ -118,7 +118,7 @@ def two_dampers():
     m = (ht.Model().inertia("a", 0.1).inertia("b", 0.1).inertia("c", 0.1)
          .damper("a", "b", d).damper("b", "c", d, name="second")
          .torque("a", ht.Harmonic(amplitudes=[20.0], omegas=[100.0])))
-    return m.simulate(t_end=0.05, sample_rate=2000.0)
+    return m.simulate(t_end=0.05, sample_rate=2000.0, outputs=ht.OUTPUTS)
 
 
 def test_result_lookup_by_name(two_dampers):

@@ -26,7 +26,7 @@ def driveline():
 
 @pytest.fixture(scope="module")
 def res():
-    return driveline().simulate(t_end=0.6, sample_rate=5000.0, rtol=1e-8, atol=1e-10)
+    return driveline().simulate(t_end=0.6, sample_rate=5000.0, rtol=1e-8, atol=1e-10, outputs=ht.OUTPUTS)
 
 
 def test_energy_ledger_closes(res):

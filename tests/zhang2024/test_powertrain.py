@@ -40,7 +40,7 @@ def test_reduced_model_satisfies_the_lever_equations(start):
 
 def test_power_balance_closes_in_the_energy_ledger():
     sc = scenarios.combined_drive(dampers.conventional(4.0), t_end=0.4, window=0.2)
-    r = sc.run(rtol=1e-9, atol=1e-11)
+    r = sc.run(rtol=1e-9, atol=1e-11, outputs=ht.OUTPUTS)
     e = r.energy
     throughput = np.max(np.abs(e.source)) + np.max(e.kinetic)
     assert np.max(np.abs(e.residual)) < 1e-6 * throughput

@@ -129,12 +129,14 @@ class Model:
         (fourth order, fewer steps at tight tolerances) or "rodas5p" (fifth-order Rosenbrock;
         docs/numerics.md compares them).
 
-        outputs names the groups to record, every one by default: "angle", "speed", "accel"
-        (node accelerations), "dampers" (wind-up, torque, limiter slip), "friction" (coupling
-        states and torques), "source_torque", "torques" (every element's torque) and "energy"
-        (the ledger). A group left out is not computed, so a run that needs only speeds
-        (outputs=("speed",)) is cheaper per sample, and the recorded columns are the same bit
-        for bit; t, stats and events are always there.
+        outputs names the groups to record: "angle", "speed", "accel" (node accelerations),
+        "dampers" (wind-up, torque, limiter slip), "friction" (coupling states and torques),
+        "source_torque", "torques" (every element's torque) and "energy" (the ledger). By
+        default every group but "energy" (`ht.OUTPUTS` records them all): the ledger checks the
+        integration, and its quadrature costs three force evaluations a step. A group left out
+        is not computed, so a run that needs only speeds (outputs=("speed",)) is cheaper per
+        sample, and the recorded columns are the same bit for bit; t, stats and events are
+        always there.
         """
         options = _spec.options(t_end, sample_rate=sample_rate, rtol=rtol, atol=atol,
                                 max_step=max_step, initial=initial, max_steps=max_steps,

@@ -10,7 +10,7 @@ exactly what the model simulates.
 from __future__ import annotations
 
 import inspect
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 from .. import _check, _spec
@@ -60,8 +60,9 @@ class ModelFile:
         return (isinstance(other, ModelFile) and self.model.spec() == other.model.spec()
                 and self.simulate == other.simulate)
 
-    def run(self) -> Result:
-        return self.model.simulate(**self.simulate)
+    def run(self, outputs: Sequence[str] | None = None) -> Result:
+        """The file's model simulated with its options; outputs as `Model.simulate` takes them."""
+        return self.model.simulate(**self.simulate, outputs=outputs)
 
 
 def _named(t: FileTable) -> dict:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import inspect
 import typing
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 from ..zhang2024 import scenarios
@@ -64,8 +64,9 @@ class ScenarioFile:
     def build(self) -> scenarios.Scenario:
         return KINDS[self.kind](self.damper, **self.arguments)
 
-    def run(self) -> Result:
-        return self.build().run(**self.simulate)
+    def run(self, outputs: Sequence[str] | None = None) -> Result:
+        """The file's scenario run with its options; outputs as `Scenario.run` takes them."""
+        return self.build().run(**self.simulate, outputs=outputs)
 
 
 def read(t: Table, simulate: Table | None) -> ScenarioFile:

@@ -37,13 +37,17 @@ class Energy:
 
 #: the output groups a run can record (`Model.simulate(..., outputs=...)`), in the core's order
 OUTPUTS = ("angle", "speed", "accel", "dampers", "friction", "source_torque", "torques", "energy")
+#: what a run records unless `outputs` is given: every group but the energy ledger, a check on
+#: the integration that costs a quadrature per step and two energies per sample
+DEFAULT_OUTPUTS = tuple(g for g in OUTPUTS if g != "energy")
 
 
 class Result:
     """Time histories of one simulation. Columns are numpy views into the core's arrays.
 
-    `outputs` lists the groups the run recorded (all unless `simulate` was given `outputs`);
-    reading a group that was not recorded raises a ModelError that says how to record it.
+    `outputs` lists the groups the run recorded (`DEFAULT_OUTPUTS`, every group but "energy",
+    unless `simulate` was given `outputs`); reading a group that was not recorded raises a
+    ModelError that says how to record it.
     """
 
     def __init__(self, raw: dict):
@@ -60,7 +64,7 @@ class Result:
         self.events: list[Event] = [Event(float(t), str(e), str(b), str(a))
                                     for t, e, b, a in raw["events"]]
         self.stats: dict = dict(raw["stats"])
-        self.outputs: tuple[str, ...] = tuple(raw.get("outputs", OUTPUTS))
+        self.outputs: tuple[str, ...] = tuple(raw["outputs"])
 
     @property
     def energy(self) -> Energy:
@@ -70,7 +74,7 @@ class Result:
                          ("kinetic", "potential", "viscous", "friction", "source", "residual")})
 
     def __repr__(self) -> str:
-        recorded = "" if self.outputs == OUTPUTS else f", outputs {list(self.outputs)}"
+        recorded = "" if self.outputs == DEFAULT_OUTPUTS else f", outputs {list(self.outputs)}"
         return (f"<ht.Result {len(self.t)} samples to t={self.t[-1]:g} s, nodes {self.node_names},"
                 f" {len(self.events)} events{recorded}>")
 

@@ -9,7 +9,7 @@ import pytest
 import hevtorsion as ht
 import hevtorsion.dampers as dampers
 import hevtorsion.scenarios as scenarios
-from hevtorsion.results.result import OUTPUTS
+from hevtorsion.results.result import DEFAULT_OUTPUTS, OUTPUTS
 
 #: the result dict's entries of each group
 KEYS = {"angle": ["angle"], "speed": ["speed"], "accel": ["accel"],
@@ -51,7 +51,7 @@ CASES = {"damper": run_damper, "engine_start": run_engine_start}
 
 @pytest.fixture(scope="module")
 def full():
-    return {name: run() for name, run in CASES.items()}
+    return {name: run(OUTPUTS) for name, run in CASES.items()}
 
 
 def without_wall_time(stats):
@@ -79,11 +79,15 @@ def test_a_subset_is_the_full_runs_columns_bit_for_bit(full, case, outputs):
         assert np.array_equal(res._raw["energy"][k], expected), k
 
 
-def test_the_default_and_every_group_named_are_the_same_run(full):
-    every = run_damper(OUTPUTS)
-    assert every.outputs == OUTPUTS == full["damper"].outputs
+def test_the_default_records_every_group_but_the_ledger(full):
+    default = run_damper()
+    assert default.outputs == DEFAULT_OUTPUTS == tuple(g for g in OUTPUTS if g != "energy")
+    assert full["damper"].outputs == OUTPUTS
     for key in [k for keys in KEYS.values() for k in keys]:
-        assert np.array_equal(every._raw[key], full["damper"]._raw[key])
+        assert np.array_equal(default._raw[key], full["damper"]._raw[key])
+    assert all(len(x) == 0 for x in default._raw["energy"].values())
+    with pytest.raises(ht.ModelError, match='energy was not recorded'):
+        default.energy
 
 
 def test_an_unrecorded_group_is_refused_on_access_naming_it(full):
@@ -113,7 +117,7 @@ def test_columns_pandas_and_plot_show_what_was_recorded(full):
     for name, x in columns.items():
         assert np.array_equal(x, ref[name]), name
     assert res.to_pandas().shape == (len(res.t), len(columns) - 1)
-    assert "outputs ['speed', 'energy']" in repr(res) and "outputs" not in repr(full["damper"])
+    assert "outputs ['speed', 'energy']" in repr(res) and "outputs" not in repr(run_damper())
     pytest.importorskip("matplotlib")
     import matplotlib
     matplotlib.use("Agg")
@@ -139,10 +143,11 @@ def test_a_bad_group_list_is_a_model_error_naming_the_value(outputs, match):
 
 
 def test_a_grid_too_large_for_the_full_trajectory_passes_with_speeds_only():
-    """One node: t, angle, speed, accel, source torque, the shaft's torque and the ledger are 12
-    values a sample; t and the speed 2. 1e7 samples are 1.2e8 values (over the limit) or 2e7."""
+    """One node: t, angle, speed, accel, source torque and the shaft's torque (the default,
+    no ledger) are 6 values a sample; t and the speed 2. 2e7 samples are 1.2e8 values (over the
+    limit) or 4e7."""
     m = ht.Model().inertia("a", 1.0).shaft("a", "ground", 10.0)
-    asked = dict(t_end=10.0, sample_rate=1e6, max_steps=1)
+    asked = dict(t_end=20.0, sample_rate=1e6, max_steps=1)
     with pytest.raises(ht.ModelError, match=r"sample_rate.*1\.200e8 output values"):
         m.simulate(**asked)
     # past the size check, the run stops at its one-step budget
