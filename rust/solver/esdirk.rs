@@ -60,7 +60,16 @@ impl Tableau {
 /// Weighted RMS norm with scale atol + rtol·|y|.
 pub fn error_norm(e: &DVector<f64>, scale: &DVector<f64>) -> f64 {
     let n = e.len().max(1) as f64;
-    (e.iter().zip(scale.iter()).map(|(x, s)| (x / s) * (x / s)).sum::<f64>() / n).sqrt()
+    (e.as_slice().iter().zip(scale.as_slice()).map(|(x, s)| (x / s) * (x / s)).sum::<f64>() / n).sqrt()
+}
+
+/// y += a·x, each entry a·x + y as nalgebra's `axpy` with β = 1 forms it (`a·x·1 + 1·y`, and
+/// both products by 1 are exact), on the plain slices: the steps' vectors are short, and the
+/// generic iteration cost more than the arithmetic.
+fn axpy(y: &mut DVector<f64>, a: f64, x: &DVector<f64>) {
+    for (yi, &xi) in y.as_mut_slice().iter_mut().zip(x.as_slice()) {
+        *yi = a * xi + *yi;
+    }
 }
 
 pub struct StepResult {
@@ -123,7 +132,9 @@ pub fn step(
     w: &mut StepWork,
 ) -> Option<StepResult> {
     let StepWork { k, base, y, f, dy, scale, rate } = w;
-    scale.zip_apply(y0, |s, x| *s = atol + rtol * x.abs());
+    for (s, x) in scale.as_mut_slice().iter_mut().zip(y0.as_slice()) {
+        *s = atol + rtol * x.abs();
+    }
     k[0].copy_from(k1);
     let hg = h * tab.gamma;
     let mut iters = 0;
@@ -133,7 +144,7 @@ pub fn step(
     for i in 1..stages {
         base.copy_from(y0);
         for (j, kj) in k[..i].iter().enumerate() {
-            base.axpy(h * tab.a[i][j], kj, 1.0);
+            axpy(base, h * tab.a[i][j], kj);
         }
         // Predictor: the stage's slope extrapolated from the slopes of the stages before it
         // (constant from one, linear from two, quadratic from three, in c), so the first Newton
@@ -142,7 +153,7 @@ pub fn step(
         let c = &tab.c;
         for j in 0..i {
             let l: f64 = (0..i).filter(|&m| m != j).map(|m| (c[i] - c[m]) / (c[j] - c[m])).product();
-            y.axpy(hg * l, &k[j], 1.0);
+            axpy(y, hg * l, &k[j]);
         }
         let mut converged = false;
         let mut previous = f64::INFINITY;
@@ -157,7 +168,9 @@ pub fn step(
             if !newton.solve_mut(dy) {
                 return None;
             }
-            *y -= &*dy;
+            for (yi, &di) in y.as_mut_slice().iter_mut().zip(dy.as_slice()) {
+                *yi -= di;
+            }
             iters += 1;
             let size = error_norm(dy, scale);
             if !size.is_finite() {
@@ -197,13 +210,15 @@ pub fn step(
     let e = dy;
     e.fill(0.0);
     for i in 0..stages {
-        y1.axpy(h * tab.b[i], &k[i], 1.0);
-        e.axpy(h * (tab.b[i] - tab.b_hat[i]), &k[i], 1.0);
+        axpy(&mut y1, h * tab.b[i], &k[i]);
+        axpy(e, h * (tab.b[i] - tab.b_hat[i]), &k[i]);
     }
     if !newton.solve_mut(e) {
         return None;
     }
-    scale.zip_zip_apply(y0, &y1, |s, a, b| *s = atol + rtol * a.abs().max(b.abs()));
+    for ((s, a), b) in scale.as_mut_slice().iter_mut().zip(y0.as_slice()).zip(y1.as_slice()) {
+        *s = atol + rtol * a.abs().max(b.abs());
+    }
     let error = error_norm(e, scale);
     Some(StepResult { y1, error, newton_iterations: iters, rhs_evaluations: evals, contraction })
 }
@@ -222,7 +237,7 @@ pub fn dense(tab: &Tableau, w: &StepWork, y0: &DVector<f64>, f0: &DVector<f64>, 
             power *= s;
             bi += coef * power;
         }
-        y.axpy(h * bi, k, 1.0);
+        axpy(y, h * bi, k);
     }
 }
 
