@@ -250,11 +250,11 @@ pub fn hermite(y0: &DVector<f64>, f0: &DVector<f64>, y1: &DVector<f64>, f1: &DVe
     let h01 = -2.0 * s3 + 3.0 * s2;
     let h11 = s3 - s2;
     let (a, b) = (h * h10, h * h11);
-    // one pass (the operator form makes three temporaries)
-    let n = y.len();
-    let (y0, f0, y1, f1) = (&y0.as_slice()[..n], &f0.as_slice()[..n], &y1.as_slice()[..n], &f1.as_slice()[..n]);
-    for (i, yi) in y.as_mut_slice().iter_mut().enumerate() {
-        *yi = y0[i] * h00 + f0[i] * a + y1[i] * h01 + f1[i] * b;
+    // one pass over zipped slices (the operator form makes three temporaries; indexing checks
+    // each of the four bounds per entry)
+    let ends = y0.as_slice().iter().zip(f0.as_slice()).zip(y1.as_slice().iter().zip(f1.as_slice()));
+    for (yi, ((&y0i, &f0i), (&y1i, &f1i))) in y.as_mut_slice().iter_mut().zip(ends) {
+        *yi = y0i * h00 + f0i * a + y1i * h01 + f1i * b;
     }
 }
 
