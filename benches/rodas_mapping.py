@@ -8,9 +8,9 @@ to the embedded solution of order q̂ = p − 1, equals the tolerance, C·h^p = 
 kept has a local error ∝ h^(p+1) = tol^((p+1)/p), and over the tol^(−1/p) steps of a fixed span
 the global error is ∝ tol for both p = 3 (esdirk32) and p = 5 (rodas5p). The two errors then
 differ by a factor that does not depend on rtol, and so does the mapping (RADAU5's
-0.1·rtol^(2/3) answers a different estimate, of order 3 for a fifth-order method). κ = 10 and
-100 are the candidates: the ratio of the two methods' errors at equal rtol on the work-precision
-cases (5–35×, docs/numerics.md) lies between them; 10^1.5 is the geometric middle.
+0.1·rtol^(2/3) answers a different estimate, of order 3 for a fifth-order method). κ from 10 to
+100 in quarter decades: the ratio of the two methods' errors at equal rtol on the work-precision
+cases (5–35×, docs/numerics.md) lies in that range.
 
 Four cases, each error the largest speed difference over the 10 kHz grid and every node,
 relative to the largest speed, against CVODE on the core's equations at rtol 1e-12 (the
@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import shutil
 import sys
 import tempfile
@@ -49,8 +50,16 @@ from timing import at_error, callgrind, error, median_time, profile_binary
 RTOLS = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10]
 #: the instruction counts' range (the practical errors 1e-4 … 1e-8 and one decade looser)
 COUNTED = RTOLS[:6]
-KAPPAS = [10.0, 10.0 ** 1.5, 100.0]
+#: quarter decades from 10 to 100: how the verdict moves with κ inside the range the ratio suggests
+KAPPAS = [10.0 ** (1 + i / 4) for i in range(5)]
 COMBINED = wp.HERE / "fixtures" / "combined_drive_2s.json"
+#: every table line printed, for --write
+LINES: list[str] = []
+
+
+def emit(text=""):
+    print(text)
+    LINES.extend(text.split("\n"))
 
 
 def chain7() -> ht.Model:
@@ -86,31 +95,32 @@ def run_spec(case, rtol, method, ratio):
     return r["speed"], r["stats"]
 
 
+def reference(core_exe, case, atol_per_rtol):
+    """CVODE on the core's equations at rtol 1e-12 (the work-precision reference), and its own
+    error: its distance to the same solver at rtol 1e-13."""
+    _, ref, _ = wp.run_core_peer(core_exe, case, 1e-12, atol_per_rtol * 1e-12, 1)
+    _, tighter, _ = wp.run_core_peer(core_exe, case, 1e-13, atol_per_rtol * 1e-13, 1)
+    return ref, error(ref, tighter)
+
+
 def cases(core_exe, tmp):
-    """name -> (run(rtol, method) -> (speeds, stats), reference speeds)."""
-    out = {}
-    _, ref, _ = wp.run_core_peer(core_exe, "damper", 1e-12, 1e-15, 1)
+    """name -> (run(rtol, method) -> (speeds, stats), reference speeds, the reference's own error)."""
     m = wp.model()
-    out["damper"] = (lambda rtol, meth: wp.run_hevtorsion(m, rtol, meth), ref)
     eng = wp.engine_start()
-    _, ref, _ = wp.run_core_peer(core_exe, str(wp.FIXTURE), 1e-12, 1e-14, 1)
-    out["engine start"] = (lambda rtol, meth: wp.run_hevtorsion_engine(eng, rtol, meth), ref)
     cd = fixture_case(COMBINED)
-    _, ref, _ = wp.run_core_peer(core_exe, str(COMBINED), 1e-12, 1e-14, 1)
-    out["combined drive"] = (lambda rtol, meth: run_spec(cd, rtol, meth, 1e-2), ref)
-    ch = chain7()
-    options = _spec.options(1.0, sample_rate=1e4, rtol=1e-6, atol=1e-9)
     path = tmp / "chain7.json"
     # the peers read a fixture file; its python_run part is only checked by the scenarios bench
-    path.write_text(json.dumps({"spec": ch.spec(), "options": options,
+    path.write_text(json.dumps({"spec": chain7().spec(), "options": _spec.options(1.0, sample_rate=1e4),
                                 "python_run": {"stats": {"steps": 0, "rejected_steps": 0, "events": 0}, "final": {}}}))
-    _, ref, _ = wp.run_core_peer(core_exe, str(path), 1e-12, 1e-15, 1)
-    ch_case = fixture_case(path)
-    out["chain7"] = (lambda rtol, meth: run_spec(ch_case, rtol, meth, 1e-3), ref)
-    return out
+    ch = fixture_case(path)
+    return {"damper": (lambda rtol, meth: wp.run_hevtorsion(m, rtol, meth), *reference(core_exe, "damper", 1e-3)),
+            "engine start": (lambda rtol, meth: wp.run_hevtorsion_engine(eng, rtol, meth),
+                             *reference(core_exe, str(wp.FIXTURE), 1e-2)),
+            "combined drive": (lambda rtol, meth: run_spec(cd, rtol, meth, 1e-2), *reference(core_exe, str(COMBINED), 1e-2)),
+            "chain7": (lambda rtol, meth: run_spec(ch, rtol, meth, 1e-3), *reference(core_exe, str(path), 1e-3))}
 
 
-def accuracy(name, run, ref):
+def accuracy(name, run, ref, ref_error):
     """Errors of esdirk32 at rtol and of rodas5p at rtol/κ; prints the table, returns the rows
     (rtol, esdirk32 error, steps, [(rodas5p error, steps) per κ])."""
     rows = []
@@ -122,13 +132,13 @@ def accuracy(name, run, ref):
             sp, st_r = run(rtol / kappa, "rodas5p")
             mapped.append((error(sp, ref), st_r["steps"]))
         rows.append((rtol, e32, st["steps"], mapped))
-    print(f"\n**{name}**: error at user rtol (esdirk32 at rtol; rodas5p at rtol/κ), steps in brackets; "
-          "✗ where rodas5p's error is above esdirk32's, with the factor")
-    print("\n| rtol | esdirk32 | " + " | ".join(f"rodas5p κ = {k:.3g}" for k in KAPPAS) + " |")
-    print("|---" * (2 + len(KAPPAS)) + "|")
+    emit(f"\n**{name}**: error at user rtol (esdirk32 at rtol; rodas5p at rtol/κ), steps in brackets; "
+          f"✗ where rodas5p's error is above esdirk32's, with the factor (the reference's own error: {ref_error:.1e})")
+    emit("\n| rtol | esdirk32 | " + " | ".join(f"rodas5p κ = {k:.3g}" for k in KAPPAS) + " |")
+    emit("|---" * (2 + len(KAPPAS)) + "|")
     for rtol, e32, n32, mapped in rows:
         cells = [f"{e:.2e} ({n})" + ("" if e <= e32 else f" ✗ {e / e32:.2f}×") for e, n in mapped]
-        print(f"| {rtol:.0e} | {e32:.2e} ({n32}) | " + " | ".join(cells) + " |", flush=True)
+        emit(f"| {rtol:.0e} | {e32:.2e} ({n32}) | " + " | ".join(cells) + " |")
     return rows
 
 
@@ -143,50 +153,56 @@ def instructions(binary, rows_by_case):
             got = list(pool.map(lambda j: callgrind(cmd(j[0], j[2] if j[1] is None else j[2] / j[1])), jobs))
         count = {(m, k, r): n for (m, k, r), n in zip(jobs, got)}
         err = {r: (e32, [e for e, _ in mapped]) for r, e32, _, mapped in rows}
-        print(f"\n**{case}**, instructions of one solve at user rtol (speeds recorded), and rodas5p's over esdirk32's:")
-        print("\n| rtol | esdirk32 | " + " | ".join(f"rodas5p κ = {k:.3g}" for k in KAPPAS) + " |")
-        print("|---" * (2 + len(KAPPAS)) + "|")
+        emit(f"\n**{case}**, instructions of one solve at user rtol (speeds recorded), and rodas5p's over esdirk32's:")
+        emit("\n| rtol | esdirk32 | " + " | ".join(f"rodas5p κ = {k:.3g}" for k in KAPPAS) + " |")
+        emit("|---" * (2 + len(KAPPAS)) + "|")
         for r in COUNTED:
             base = count[("esdirk32", None, r)]
             cells = [f"{count[('rodas5p', k, r)] / 1e6:.1f} M ({count[('rodas5p', k, r)] / base:.2f})" for k in KAPPAS]
-            print(f"| {r:.0e} | {base / 1e6:.1f} M | " + " | ".join(cells) + " |")
+            emit(f"| {r:.0e} | {base / 1e6:.1f} M | " + " | ".join(cells) + " |")
         c32 = [(err[r][0], count[("esdirk32", None, r)]) for r in COUNTED]
         # every κ's points lie on the one rodas5p curve: interpolate through all of them
         cr = [(err[r][1][i], count[("rodas5p", k, r)]) for i, k in enumerate(KAPPAS) for r in COUNTED]
-        print(f"\n**{case}**, instructions at equal error:\n\n| error | esdirk32 | rodas5p | rodas5p / esdirk32 |\n|---|---|---|---|")
+        emit(f"\n**{case}**, instructions at equal error:\n\n| error | esdirk32 | rodas5p | rodas5p / esdirk32 |\n|---|---|---|---|")
         for target in wp.TARGETS:
             a, b = at_error(c32, target), at_error(cr, target)
-            print(f"| {target:.0e} | " + ("—" if a is None else f"{a / 1e6:.1f} M") + " | "
+            emit(f"| {target:.0e} | " + ("—" if a is None else f"{a / 1e6:.1f} M") + " | "
                   + ("—" if b is None else f"{b / 1e6:.1f} M") + " | "
-                  + ("—" if a is None or b is None else f"{b / a:.2f}") + " |", flush=True)
+                  + ("—" if a is None or b is None else f"{b / a:.2f}") + " |")
 
 
 def default_rtol_full(binary):
     """The engine start at rtol 1e-6 with its whole trajectory: esdirk32 against rodas5p mapped."""
     eng = wp.engine_start()
-    print("\n**engine start, rtol 1e-6, full trajectory** (instructions: profile_damper engine_start; "
+    emit("\n**engine start, rtol 1e-6, full trajectory** (instructions: profile_damper engine_start; "
           "wall: the Python call, median of 7)\n\n| method | tolerance given | instructions | wall |\n|---|---|---|---|")
     for method, rtol in [("esdirk32", 1e-6)] + [("rodas5p", 1e-6 / k) for k in KAPPAS]:
         ins = callgrind([str(binary), "engine_start", method, repr(rtol)]) if binary else None
         wp.run_hevtorsion_engine(eng, rtol, method, None)
         wall, _ = median_time(lambda: wp.run_hevtorsion_engine(eng, rtol, method, None), 7)
-        print(f"| {method} | {rtol:.3g} | " + ("–" if ins is None else f"{ins / 1e6:.1f} M") + f" | {wall * 1e3:.1f} ms |",
-              flush=True)
+        emit(f"| {method} | {rtol:.3g} | " + ("–" if ins is None else f"{ins / 1e6:.1f} M") + f" | {wall * 1e3:.1f} ms |")
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--no-instructions", action="store_true")
+    ap.add_argument("--write", action="store_true", help="write the tables into docs/numerics.md")
     args = ap.parse_args(argv)
     wp.sundials()
     core_exe = wp.build_peer("cvode")
     binary = None if args.no_instructions or shutil.which("valgrind") is None else profile_binary()
     with tempfile.TemporaryDirectory() as tmp:
         all_cases = cases(core_exe, Path(tmp))
-    rows = {name: accuracy(name, run, ref) for name, (run, ref) in all_cases.items()}
+    rows = {name: accuracy(name, *case) for name, case in all_cases.items()}
     if binary:
         instructions(binary, {"damper": rows["damper"], "engine start": rows["engine start"]})
     default_rtol_full(binary)
+    if args.write:
+        path = wp.DOCS / "numerics.md"
+        block = ("<!-- rodas_mapping:begin -->\nCommand: `python benches/rodas_mapping.py --write`.\n"
+                 + "\n".join(LINES) + "\n<!-- rodas_mapping:end -->")
+        path.write_text(re.sub(r"<!-- rodas_mapping:begin -->.*<!-- rodas_mapping:end -->", lambda _: block,
+                               path.read_text(), flags=re.S))
     return 0
 
 
