@@ -25,6 +25,7 @@ Then the instructions of one solve (callgrind through benches/profile_damper.rs,
 recorded) at equal user rtol on the damper case and the engine start, rtol 1e-3 … 1e-8, each
 method's cost at equal error interpolated from the same points, and at the default rtol 1e-6
 the engine start with its full trajectory (instructions and the Python call's wall median).
+A finer scan of κ from 40 to 90 shows how the verdict moves between neighbouring κ.
 
     python benches/rodas_mapping.py [--no-instructions]
 """
@@ -52,6 +53,8 @@ RTOLS = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10]
 COUNTED = RTOLS[:6]
 #: quarter decades from 10 to 100: how the verdict moves with κ inside the range the ratio suggests
 KAPPAS = [10.0 ** (1 + i / 4) for i in range(5)]
+#: a finer look around the one κ of KAPPAS that passes: whether the verdict holds nearby
+SCAN = [40.0, 45.0, 50.0, 10.0 ** 1.75, 63.0, 70.0, 80.0, 90.0]
 COMBINED = wp.HERE / "fixtures" / "combined_drive_2s.json"
 #: every table line printed, for --write
 LINES: list[str] = []
@@ -142,6 +145,20 @@ def accuracy(name, run, ref, ref_error):
     return rows
 
 
+def scan(all_cases, rows):
+    """For each κ of SCAN, every (case, rtol) where rodas5p at rtol/κ is less accurate than esdirk32."""
+    emit("\nWhere rodas5p at rtol/κ is less accurate than esdirk32 at rtol, κ near 56 (all four cases, "
+         "rtol 1e-3 … 1e-10; the factor over esdirk32's error):\n\n| κ | less accurate at |\n|---|---|")
+    for kappa in SCAN:
+        worse = []
+        for name, (run, ref, _) in all_cases.items():
+            for rtol, e32, _, _ in rows[name]:
+                e = error(run(rtol / kappa, "rodas5p")[0], ref)
+                if e > e32:
+                    worse.append(f"{name} {rtol:.0e} ({e / e32:.2f}×)")
+        emit(f"| {kappa:.3g} | " + (", ".join(worse) or "nowhere") + " |")
+
+
 def instructions(binary, rows_by_case):
     """Instructions of one solve (speeds recorded) at equal user rtol, and at equal error."""
     for case, rows in rows_by_case.items():
@@ -194,6 +211,7 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         all_cases = cases(core_exe, Path(tmp))
     rows = {name: accuracy(name, *case) for name, case in all_cases.items()}
+    scan(all_cases, rows)
     if binary:
         instructions(binary, {"damper": rows["damper"], "engine start": rows["engine start"]})
     default_rtol_full(binary)
