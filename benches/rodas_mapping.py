@@ -12,14 +12,17 @@ differ by a factor that does not depend on rtol, and so does the mapping (RADAU5
 100 in quarter decades: the ratio of the two methods' errors at equal rtol on the work-precision
 cases (5–35×, docs/numerics.md) lies in that range.
 
-Four cases, each error the largest speed difference over the 10 kHz grid and every node,
+Five cases, each error the largest speed difference over the 10 kHz grid and every node,
 relative to the largest speed, against CVODE on the core's equations at rtol 1e-12 (the
 reference of benches/work_precision.py; atol/rtol as the case scales it):
 
 - the two-inertia damper case and the engine start of benches/work_precision.py (its functions);
 - two independent checks: the combined drive (benches/fixtures/combined_drive_2s.json) and
   the seven-inertia chain of `hevtorsion::test_models::chain7` (the same model built here in
-  Python, 1 s, 10 kHz, atol = 1e-3·rtol), written to a temporary fixture for CVODE.
+  Python, 1 s, 10 kHz, atol = 1e-3·rtol), written to a temporary fixture for CVODE;
+- the engine start with the order-harmonic engine of benches/compare_peers.py in place of the
+  four-stroke one (atol = 1e-2·rtol): the same driveline with an engine torque smooth in crank
+  angle, which tells whether rodas5p's outliers are the four-stroke cycle's.
 
 Then the instructions of one solve (callgrind through benches/profile_damper.rs, speeds
 recorded) at equal user rtol on the damper case and the engine start, rtol 1e-3 … 1e-8, each
@@ -44,6 +47,7 @@ from pathlib import Path
 import numpy as np
 
 import hevtorsion as ht
+import compare_peers
 import work_precision as wp
 from hevtorsion import _core, _spec
 from timing import at_error, callgrind, error, median_time, profile_binary
@@ -116,11 +120,20 @@ def cases(core_exe, tmp):
     path.write_text(json.dumps({"spec": chain7().spec(), "options": _spec.options(1.0, sample_rate=1e4),
                                 "python_run": {"stats": {"steps": 0, "rejected_steps": 0, "events": 0}, "final": {}}}))
     ch = fixture_case(path)
+    # the engine start with the order-harmonic engine, whose torque is smooth in crank angle
+    hm, initial, t_end, rtol, atol = compare_peers.case_start()
+    hpath = tmp / "harmonic_start.json"
+    hpath.write_text(json.dumps({"spec": hm.spec(), "options": _spec.options(t_end, sample_rate=1e4, rtol=rtol, atol=atol,
+                                                                              initial=initial),
+                                 "python_run": {"stats": {"steps": 0, "rejected_steps": 0, "events": 0}, "final": {}}}))
+    hs = fixture_case(hpath)
     return {"damper": (lambda rtol, meth: wp.run_hevtorsion(m, rtol, meth), *reference(core_exe, "damper", 1e-3)),
             "engine start": (lambda rtol, meth: wp.run_hevtorsion_engine(eng, rtol, meth),
                              *reference(core_exe, str(wp.FIXTURE), 1e-2)),
             "combined drive": (lambda rtol, meth: run_spec(cd, rtol, meth, 1e-2), *reference(core_exe, str(COMBINED), 1e-2)),
-            "chain7": (lambda rtol, meth: run_spec(ch, rtol, meth, 1e-3), *reference(core_exe, str(path), 1e-3))}
+            "chain7": (lambda rtol, meth: run_spec(ch, rtol, meth, 1e-3), *reference(core_exe, str(path), 1e-3)),
+            "engine start, harmonic engine": (lambda rtol, meth: run_spec(hs, rtol, meth, 1e-2),
+                                              *reference(core_exe, str(hpath), 1e-2))}
 
 
 def accuracy(name, run, ref, ref_error):
@@ -147,7 +160,7 @@ def accuracy(name, run, ref, ref_error):
 
 def scan(all_cases, rows):
     """For each κ of SCAN, every (case, rtol) where rodas5p at rtol/κ is less accurate than esdirk32."""
-    emit("\nWhere rodas5p at rtol/κ is less accurate than esdirk32 at rtol, κ near 56 (all four cases, "
+    emit("\nWhere rodas5p at rtol/κ is less accurate than esdirk32 at rtol, κ near 56 (every case, "
          "rtol 1e-3 … 1e-10; the factor over esdirk32's error):\n\n| κ | less accurate at |\n|---|---|")
     for kappa in SCAN:
         worse = []
