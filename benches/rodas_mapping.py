@@ -12,7 +12,7 @@ differ by a factor that does not depend on rtol, and so does the mapping (RADAU5
 100 in quarter decades: the ratio of the two methods' errors at equal rtol on the work-precision
 cases (5–35×, docs/numerics.md) lies in that range.
 
-Five cases, each error the largest speed difference over the 10 kHz grid and every node,
+Six cases, each error the largest speed difference over the 10 kHz grid and every node,
 relative to the largest speed, against CVODE on the core's equations at rtol 1e-12 (the
 reference of benches/work_precision.py; atol/rtol as the case scales it):
 
@@ -22,7 +22,9 @@ reference of benches/work_precision.py; atol/rtol as the case scales it):
   Python, 1 s, 10 kHz, atol = 1e-3·rtol), written to a temporary fixture for CVODE;
 - the engine start with the order-harmonic engine of benches/compare_peers.py in place of the
   four-stroke one (atol = 1e-2·rtol): the same driveline with an engine torque smooth in crank
-  angle, which tells whether rodas5p's outliers are the four-stroke cycle's.
+  angle, and the combined drive with the four-stroke engine unfired (its load 0: the cylinder
+  pressure at the exhaust opening equals the exhaust pressure, so the torque's slope does not
+  jump there); both tell whether rodas5p's outliers are the four-stroke cycle's.
 
 Then the instructions of one solve (callgrind through benches/profile_damper.rs, speeds
 recorded) at equal user rtol on the damper case and the engine start, rtol 1e-3 … 1e-8, each
@@ -127,13 +129,21 @@ def cases(core_exe, tmp):
                                                                               initial=initial),
                                  "python_run": {"stats": {"steps": 0, "rejected_steps": 0, "events": 0}, "final": {}}}))
     hs = fixture_case(hpath)
+    # the combined drive with the engine unfired (load 0): no pressure drop at the exhaust openings
+    unfired = json.loads(COMBINED.read_text())
+    next(src for src in unfired["spec"]["sources"] if src["kind"] == "engine")["load"] = 0.0
+    upath = tmp / "combined_unfired.json"
+    upath.write_text(json.dumps(unfired))
+    us = fixture_case(upath)
     return {"damper": (lambda rtol, meth: wp.run_hevtorsion(m, rtol, meth), *reference(core_exe, "damper", 1e-3)),
             "engine start": (lambda rtol, meth: wp.run_hevtorsion_engine(eng, rtol, meth),
                              *reference(core_exe, str(wp.FIXTURE), 1e-2)),
             "combined drive": (lambda rtol, meth: run_spec(cd, rtol, meth, 1e-2), *reference(core_exe, str(COMBINED), 1e-2)),
             "chain7": (lambda rtol, meth: run_spec(ch, rtol, meth, 1e-3), *reference(core_exe, str(path), 1e-3)),
             "engine start, harmonic engine": (lambda rtol, meth: run_spec(hs, rtol, meth, 1e-2),
-                                              *reference(core_exe, str(hpath), 1e-2))}
+                                              *reference(core_exe, str(hpath), 1e-2)),
+            "combined drive, engine unfired": (lambda rtol, meth: run_spec(us, rtol, meth, 1e-2),
+                                               *reference(core_exe, str(upath), 1e-2))}
 
 
 def accuracy(name, run, ref, ref_error):
