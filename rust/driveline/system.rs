@@ -231,6 +231,40 @@ impl Sparse {
     }
 }
 
+/// The stiffness and damping matrices over the union of their nonzero entries, column by
+/// column, for K·p and C·v in one pass: each product is summed as `Sparse::mul` sums it (a
+/// zero entry of one matrix where the other has a value adds a ±0 product, which leaves a sum
+/// from +0 unchanged, as in `Sparse`).
+#[derive(Debug, Clone)]
+struct SparsePair {
+    /// (row, column, stiffness, damping) in column order.
+    entries: Vec<(usize, usize, f64, f64)>,
+}
+
+impl SparsePair {
+    fn new(k: &DMatrix<f64>, c: &DMatrix<f64>) -> Self {
+        let mut entries = Vec::new();
+        for j in 0..k.ncols() {
+            for i in 0..k.nrows() {
+                if k[(i, j)] != 0.0 || c[(i, j)] != 0.0 {
+                    entries.push((i, j, k[(i, j)], c[(i, j)]));
+                }
+            }
+        }
+        SparsePair { entries }
+    }
+
+    /// (kp, cv) = (K·p, C·v).
+    fn mul(&self, p: &[f64], v: &[f64], kp: &mut [f64], cv: &mut [f64]) {
+        kp.fill(0.0);
+        cv.fill(0.0);
+        for &(i, j, k, c) in &self.entries {
+            kp[i] += p[j] * k;
+            cv[i] += v[j] * c;
+        }
+    }
+}
+
 /// One row of `t` (a node in terms of p), over its nonzero entries: the node states of the
 /// sources, each sum from +0 in index order (bit for bit the dense dot product, see `Sparse`).
 #[derive(Debug, Clone)]
@@ -507,7 +541,8 @@ pub struct System {
     t_sparse: Sparse,
     mass_sparse: Sparse,
     stiffness_sparse: Sparse,
-    damping_sparse: Sparse,
+    /// K and C together, for the forces.
+    shaft_terms: SparsePair,
     /// Per source, its row and its sensor's over their nonzero entries.
     source_rows: Vec<SourceRows>,
 }
@@ -529,10 +564,10 @@ impl System {
     ) -> Self {
         let n = mass.nrows();
         let mass_inv = mass.clone().cholesky().map(|c| c.inverse()).unwrap_or_else(|| DMatrix::zeros(n, n));
-        let (mass_sparse, stiffness_sparse, damping_sparse) = (Sparse::new(&mass), Sparse::new(&stiffness), Sparse::new(&damping));
+        let (mass_sparse, stiffness_sparse, shaft_terms) = (Sparse::new(&mass), Sparse::new(&stiffness), SparsePair::new(&stiffness, &damping));
         let source_rows = sources.iter().map(SourceRows::new).collect();
         let t_sparse = Sparse::new(&t);
-        System { node_names, t, mass, stiffness, damping, couplings, dampers, sources, n_z, breakpoints, torques, mass_inv, t_sparse, mass_sparse, stiffness_sparse, damping_sparse, source_rows }
+        System { node_names, t, mass, stiffness, damping, couplings, dampers, sources, n_z, breakpoints, torques, mass_inv, t_sparse, mass_sparse, stiffness_sparse, shaft_terms, source_rows }
     }
 
     /// The node values (angles, speeds or accelerations) of reduced ones: `t`·x.
@@ -638,8 +673,7 @@ impl System {
         let n = self.n();
         let (p, v) = (&y.as_slice()[..n], &y.as_slice()[n..2 * n]);
         let f = f.as_mut_slice();
-        self.stiffness_sparse.mul(p, f);
-        self.damping_sparse.mul(v, work.as_mut_slice());
+        self.shaft_terms.mul(p, v, f, work.as_mut_slice());
         for (fi, &wi) in f.iter_mut().zip(work.as_slice()) {
             *fi = -*fi - wi;
         }
