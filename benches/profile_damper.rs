@@ -4,6 +4,7 @@
 //!   valgrind --tool=callgrind target/release/deps/profile_damper-* RTOL [METHOD [speeds]]
 //!   valgrind --tool=callgrind target/release/deps/profile_damper-* engine_start [METHOD [RTOL]]
 //!   valgrind --tool=callgrind target/release/deps/profile_damper-* engine_start_speeds [METHOD [RTOL]]
+//!   valgrind --tool=callgrind target/release/deps/profile_damper-* engine_start_noenergy [METHOD [RTOL]]
 //!   valgrind --tool=callgrind target/release/deps/profile_damper-* engine_start_metrics [METHOD]
 //!   valgrind --tool=callgrind target/release/deps/profile_damper-* engine_start_speeds_again [METHOD [RTOL]]
 //!   valgrind --tool=callgrind target/release/deps/profile_damper-* engine_start_metrics_again [METHOD]
@@ -13,7 +14,8 @@
 //! `Options::method` name (default esdirk32); `speeds` records the node speeds only. `engine_start`: the
 //! engine start of benches/fixtures/engine_start_2p5s.json with its 10 kHz trajectory (at RTOL,
 //! atol scaled with it, when given); `engine_start_speeds`: the same run recording the node
-//! speeds only (`Options::record`, what the work-precision peers write);
+//! speeds only (`Options::record`, what the work-precision peers write); `engine_start_noenergy`:
+//! every group but the energy ledger;
 //! `engine_start_metrics`: the same run through `run_batch`, metrics only (what `sweep_100`
 //! measures per case). The `_again` forms build the fixture's model once more before the one
 //! they run (a sweep's second case with the same engine): their count minus the plain form's
@@ -62,11 +64,15 @@ fn main() {
     let method: Method = std::env::args().nth(2).map_or(Ok(Default::default()), |a| a.parse()).unwrap();
     let speeds = Recorded { speed: true, ..Recorded::NONE };
     match arg.as_str() {
-        "engine_start" | "engine_start_speeds" => {
+        "engine_start" | "engine_start_speeds" | "engine_start_noenergy" => {
             let fx = fixtures::load("engine_start_2p5s");
             let rtol = std::env::args().nth(3).map_or(fx.options.rtol, |a| a.parse().expect("RTOL"));
             let atol = fx.options.atol * rtol / fx.options.rtol;
-            let record = if arg == "engine_start" { Recorded::ALL } else { speeds };
+            let record = match arg.as_str() {
+                "engine_start" => Recorded::ALL,
+                "engine_start_noenergy" => Recorded { energy: false, ..Recorded::ALL },
+                _ => speeds,
+            };
             let r = simulate(&model(&fx).compile().unwrap(), &Options { method, rtol, atol, record, ..fx.options }).unwrap();
             println!("{:?}\n{}", r.stats, report(&r));
         }

@@ -67,16 +67,20 @@ pub(crate) struct Outputs {
     pub accel: DVector<f64>,
     pub damper_angle: Vec<f64>,
     pub damper_torque: Vec<f64>,
+    /// Each damper's spring and viscous torque (its torque without the friction elements'),
+    /// which the element torques' force balance reads.
+    pub damper_elastic: Vec<f64>,
     pub limiter_slip: Vec<f64>,
     pub friction_torque: Vec<f64>,
     /// Torque the sources put on each node (summed per node).
     pub source_torque: Vec<f64>,
     /// Each source's torque, in `System::sources` order.
     pub each_source: Vec<f64>,
-    /// The reduced accelerations and the stuck couplings' torques, from which the sinks that
-    /// keep element torques evaluate them (`ElementTorques::evaluate`).
-    pub reduced_accel: DVector<f64>,
+    /// The reduced accelerations.
+    reduced_accel: DVector<f64>,
+    /// The stuck couplings' torques.
     pub stuck_tau: DVector<f64>,
+    accel_map: AccelMap,
     forces: DVector<f64>,
     scratch: DVector<f64>,
 }
@@ -91,12 +95,14 @@ impl Outputs {
             accel: DVector::zeros(nodes),
             damper_angle: vec![0.0; dampers],
             damper_torque: vec![0.0; dampers],
+            damper_elastic: vec![0.0; dampers],
             limiter_slip: vec![0.0; dampers],
             friction_torque: vec![0.0; sys.couplings.len()],
             source_torque: vec![0.0; nodes],
             each_source: vec![0.0; sys.sources.len()],
             reduced_accel: DVector::zeros(n),
             stuck_tau: DVector::zeros(0),
+            accel_map: AccelMap::default(),
             forces: DVector::zeros(n),
             scratch: DVector::zeros(n),
         }
@@ -121,9 +127,6 @@ impl Outputs {
 
     /// Every other column the sink reads, after `speeds` at the same sample.
     pub(crate) fn derived(&mut self, sys: &System, s: &Sample<'_>) -> Result<(), SolverError> {
-        fn pick(wanted: bool, col: &[f64]) -> &[f64] {
-            if wanted { col } else { &[] }
-        }
         let c = self.columns;
         if !c.beyond_speeds() {
             return Ok(());
@@ -133,32 +136,41 @@ impl Outputs {
         let v = s.y.rows(n, n);
         // The forces (and with them the sources' torques) only where a column needs them; a
         // stuck coupling's torque comes from them too.
-        if c.accel || c.sources || ((c.dampers || c.friction) && !s.ops.stuck.is_empty()) {
+        let stuck = (c.dampers || c.friction) && !s.ops.stuck.is_empty();
+        if c.accel || c.sources || stuck {
             sys.forces_and_sources_into(s.t, s.y, s.mode, &mut self.forces, &mut self.scratch, &mut self.each_source);
-            s.ops.accel.mul_to(&self.forces, &mut self.reduced_accel);
-            sys.stuck_torques_into(s.t, s.mode, s.ops, &self.forces, &mut self.stuck_tau);
         }
         if c.accel {
+            self.accel_map.mul(s.ops, self.forces.as_slice(), self.reduced_accel.as_mut_slice());
             sys.nodes_into(self.reduced_accel.as_slice(), self.accel.as_mut_slice());
+        }
+        if stuck {
+            sys.stuck_torques_into(s.t, s.mode, s.ops, &self.forces, &mut self.stuck_tau);
+        }
+        if c.friction {
+            for (j, x) in self.friction_torque.iter_mut().enumerate() {
+                *x = -sys.coupling_torque(j, s.mode, s.ops, &self.stuck_tau, s.t);
+            }
         }
         if c.dampers {
             for (d, part) in sys.dampers.iter().enumerate() {
                 let theta = part.g.dot(&p);
                 let rate = part.g.dot(&v);
                 let seg = &part.law.segments[s.mode.segment[d]];
-                let friction = part.hysteresis.map_or(0.0, |j| -sys.coupling_torque(j, s.mode, s.ops, &self.stuck_tau, s.t));
+                let friction = match part.hysteresis {
+                    None => 0.0,
+                    Some(j) if c.friction => self.friction_torque[j],
+                    Some(j) => -sys.coupling_torque(j, s.mode, s.ops, &self.stuck_tau, s.t),
+                };
+                let elastic = seg.spring_torque(theta) + part.law.viscous * rate;
                 self.damper_angle[d] = theta;
-                self.damper_torque[d] = seg.spring_torque(theta) + part.law.viscous * rate + friction;
+                self.damper_elastic[d] = elastic;
+                self.damper_torque[d] = elastic + friction;
                 self.limiter_slip[d] = part.limiter.map_or(0.0, |l| sys.couplings[l].g.dot(&p));
             }
         }
         if c.angle {
             sys.nodes_into(&s.y.as_slice()[..n], self.angle.as_mut_slice());
-        }
-        if c.friction {
-            for (j, x) in self.friction_torque.iter_mut().enumerate() {
-                *x = -sys.coupling_torque(j, s.mode, s.ops, &self.stuck_tau, s.t);
-            }
         }
         if c.sources {
             self.source_torque.fill(0.0);
@@ -166,24 +178,69 @@ impl Outputs {
                 self.source_torque[part.node] += tau;
             }
         }
-        // Names are looked up only for a value that is not finite (a clone per sample cost more
-        // than the rest of the outputs).
+        self.check_finite(sys, s.t)
+    }
+
+    /// The columns `derived` wrote, checked finite in one pass; names are looked up only for a
+    /// value that is not (a clone per sample cost more than the rest of the outputs).
+    fn check_finite(&self, sys: &System, t: f64) -> Result<(), SolverError> {
+        fn pick(wanted: bool, col: &[f64]) -> &[f64] {
+            if wanted { col } else { &[] }
+        }
+        let c = self.columns;
+        let columns: [&[f64]; 7] = [
+            pick(c.angle, self.angle.as_slice()),
+            pick(c.accel, self.accel.as_slice()),
+            pick(c.dampers, &self.damper_angle),
+            pick(c.dampers, &self.damper_torque),
+            pick(c.dampers, &self.limiter_slip),
+            pick(c.friction, &self.friction_torque),
+            pick(c.sources, &self.source_torque),
+        ];
+        if columns.iter().all(|col| col.iter().all(|x| x.is_finite())) {
+            return Ok(());
+        }
         let node = |i: usize| sys.node_names[i].clone();
         let damper = |i: usize| sys.dampers[i].name.clone();
         let coupling = |i: usize| sys.couplings[i].name.clone();
-        let columns: [(&[f64], &dyn Fn(usize) -> String); 7] = [
-            (pick(c.angle, self.angle.as_slice()), &node),
-            (pick(c.accel, self.accel.as_slice()), &node),
-            (pick(c.dampers, &self.damper_angle), &damper),
-            (pick(c.dampers, &self.damper_torque), &damper),
-            (pick(c.dampers, &self.limiter_slip), &damper),
-            (pick(c.friction, &self.friction_torque), &coupling),
-            (pick(c.sources, &self.source_torque), &node),
-        ];
-        let element = columns.iter().find_map(|(col, name)| col.iter().position(|x| !x.is_finite()).map(|i| name(i)));
-        match element {
-            Some(element) => Err(SolverError::NonFinite { t: s.t, element }),
+        let names: [&dyn Fn(usize) -> String; 7] = [&node, &node, &damper, &damper, &damper, &coupling, &node];
+        match columns.iter().enumerate().find_map(|(k, col)| col.iter().position(|x| !x.is_finite()).map(|i| (k, i))) {
+            Some((k, i)) => Err(SolverError::NonFinite { t, element: names[k](i) }),
             None => Ok(()),
+        }
+    }
+}
+
+/// A mode's accelerations a = accel·f over `accel`'s nonzero entries (column by column, each
+/// sum from +0), taken again only when the stuck set changes: `System::mode_ops` forms accel
+/// from the stuck set alone. Skipping the zero entries changes a sum only in the sign of a
+/// zero result (finite forces), which the node accelerations (T·a over T's nonzero entries,
+/// summed from +0) do not see: they are the dense product's bit for bit.
+#[derive(Default)]
+struct AccelMap {
+    /// The stuck set the entries are of (None: not yet taken).
+    stuck: Option<Vec<usize>>,
+    /// (row, column, value) in column order.
+    entries: Vec<(usize, usize, f64)>,
+}
+
+impl AccelMap {
+    fn mul(&mut self, ops: &ModeOps, f: &[f64], out: &mut [f64]) {
+        if self.stuck.as_deref() != Some(ops.stuck.as_slice()) {
+            let a = &ops.accel;
+            self.entries.clear();
+            for j in 0..a.ncols() {
+                for i in 0..a.nrows() {
+                    if a[(i, j)] != 0.0 {
+                        self.entries.push((i, j, a[(i, j)]));
+                    }
+                }
+            }
+            self.stuck = Some(ops.stuck.clone());
+        }
+        out.fill(0.0);
+        for &(i, j, a) in &self.entries {
+            out[i] += f[j] * a;
         }
     }
 }
