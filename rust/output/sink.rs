@@ -79,7 +79,7 @@ pub(crate) struct Outputs {
     /// The reduced accelerations.
     reduced_accel: DVector<f64>,
     /// The stuck couplings' torques.
-    pub stuck_tau: DVector<f64>,
+    stuck_tau: DVector<f64>,
     accel_map: AccelMap,
     forces: DVector<f64>,
     scratch: DVector<f64>,
@@ -330,7 +330,7 @@ impl Sink for Recorder {
         let energy = if r.energy { Some(ledger(sys, s, &mut self.out.scratch)?) } else { None };
         let out = &self.out;
         if r.torques {
-            sys.torques.evaluate(sys, s.t, s.y, s.mode, s.ops, out, &mut self.reactions, &mut self.torque);
+            sys.torques.evaluate(sys, out, &mut self.reactions, &mut self.torque);
             if let Some(i) = self.torque.iter().position(|x| !x.is_finite()) {
                 return Err(SolverError::NonFinite { t: s.t, element: sys.torques.names[i].clone() });
             }

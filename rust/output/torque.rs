@@ -42,26 +42,28 @@ pub struct ElementTorques {
     pub reaction: DMatrix<f64>,
 }
 
-/// The full-coordinate forces, the equations' residual and the reactions of one sample, kept
-/// by a recorder across its samples: the element torques allocate nothing per sample.
+/// The shafts' torques, the full-coordinate forces, the equations' residual and the reactions
+/// of one sample, kept by a recorder across its samples: the element torques allocate nothing
+/// per sample.
 pub(crate) struct ReactionWork {
-    f: DVector<f64>,
-    residual: DVector<f64>,
-    lambda: DVector<f64>,
+    shaft: Vec<f64>,
+    f: Vec<f64>,
+    residual: Vec<f64>,
+    lambda: Vec<f64>,
 }
 
 impl ReactionWork {
     pub(crate) fn new(torques: &ElementTorques) -> Self {
         let (rows, nodes) = torques.reaction.shape();
-        ReactionWork { f: DVector::zeros(nodes), residual: DVector::zeros(nodes), lambda: DVector::zeros(rows) }
+        ReactionWork { shaft: vec![0.0; torques.shafts.len()], f: vec![0.0; nodes], residual: vec![0.0; nodes], lambda: vec![0.0; rows] }
     }
 }
 
-fn at(x: &DVector<f64>, i: Option<usize>) -> f64 {
+fn at(x: &[f64], i: Option<usize>) -> f64 {
     i.map_or(0.0, |i| x[i])
 }
 
-fn add(f: &mut DVector<f64>, i: Option<usize>, x: f64) {
+fn add(f: &mut [f64], i: Option<usize>, x: f64) {
     if let Some(i) = i {
         f[i] += x;
     }
@@ -80,24 +82,32 @@ impl ElementTorques {
         }
     }
 
-    fn shaft_torque(s: &ShaftPart, q: &DVector<f64>, w: &DVector<f64>) -> f64 {
+    fn shaft_torque(s: &ShaftPart, q: &[f64], w: &[f64]) -> f64 {
         s.stiffness * (at(q, s.a) - at(q, s.b)) + s.damping * (at(w, s.a) - at(w, s.b))
     }
 
     /// Every element's torque at a sample into `out` (one per name), from the sample's outputs:
-    /// the node angles and speeds, the damper and coupling torques, the reduced accelerations,
-    /// the stuck couplings' and the sources' torques. Sign: the torque the element passes from
-    /// its first node to its second (a gear's at its a side, a planetary set's at its sun).
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn evaluate(&self, sys: &System, t: f64, y: &DVector<f64>, mode: &Mode, ops: &ModeOps, o: &Outputs, work: &mut ReactionWork, out: &mut [f64]) {
-        if self.reaction.nrows() > 0 {
-            self.reactions(sys, t, y, mode, ops, o, work);
+    /// the node angles, speeds and accelerations, the damper and coupling torques and the
+    /// sources' torques. Sign: the torque the element passes from its first node to its second
+    /// (a gear's at its a side, a planetary set's at its sun).
+    pub(crate) fn evaluate(&self, sys: &System, o: &Outputs, work: &mut ReactionWork, out: &mut [f64]) {
+        let (q, w) = (o.angle.as_slice(), o.speed.as_slice());
+        for (x, s) in work.shaft.iter_mut().zip(&self.shafts) {
+            *x = Self::shaft_torque(s, q, w);
         }
-        let lambda = &work.lambda;
+        if self.reaction.nrows() > 0 {
+            // A coupling's torque on its first side is minus the torque it transmits.
+            let coupling = o.friction_torque.iter().map(|&x| -x);
+            self.scatter(sys, &work.shaft, &o.damper_elastic, coupling, &o.each_source, &mut work.f);
+            for ((r, &inertia), (&a, &f)) in work.residual.iter_mut().zip(&self.inertia).zip(o.accel.iter().zip(&work.f)) {
+                *r = inertia * a - f;
+            }
+            self.reactions(&work.residual, &mut work.lambda);
+        }
         for (x, c) in out.iter_mut().zip(&self.carriers) {
             *x = match *c {
-                Carrier::Shaft(i) => Self::shaft_torque(&self.shafts[i], &o.angle, &o.speed),
-                Carrier::Constraint(i) => -lambda[i],
+                Carrier::Shaft(i) => work.shaft[i],
+                Carrier::Constraint(i) => -work.lambda[i],
                 Carrier::Coupling(j) => o.friction_torque[j],
                 Carrier::Damper(d) => o.damper_torque[d],
             };
@@ -108,6 +118,7 @@ impl ElementTorques {
     #[allow(clippy::too_many_arguments)]
     pub fn full_forces(&self, sys: &System, t: f64, y: &DVector<f64>, mode: &Mode, ops: &ModeOps, stuck_tau: &DVector<f64>, q: &DVector<f64>, w: &DVector<f64>) -> DVector<f64> {
         let n = sys.n();
+        let (p, v) = (y.rows(0, n), y.rows(n, n));
         let each: Vec<f64> = sys
             .sources
             .iter()
@@ -116,32 +127,30 @@ impl ElementTorques {
                 s.source.torque(t, sys.node_state(s, y), &y.as_slice()[o..o + s.source.n_states()])
             })
             .collect();
+        let shafts: Vec<f64> = self.shafts.iter().map(|s| Self::shaft_torque(s, q.as_slice(), w.as_slice())).collect();
+        let dampers: Vec<f64> = (sys.dampers.iter().enumerate())
+            .map(|(d, part)| part.law.segments[mode.segment[d]].spring_torque(part.g.dot(&p)) + part.law.viscous * part.g.dot(&v))
+            .collect();
+        let couplings = (0..sys.couplings.len()).map(|j| sys.coupling_torque(j, mode, ops, stuck_tau, t));
         let mut f = DVector::zeros(q.len());
-        self.full_forces_into(sys, t, y, mode, ops, stuck_tau, q, w, &each, &mut f);
+        self.scatter(sys, &shafts, &dampers, couplings, &each, f.as_mut_slice());
         f
     }
 
-    /// `full_forces` given each source's torque (in `System::sources` order), into `f` (one
-    /// per node).
-    #[allow(clippy::too_many_arguments)]
-    fn full_forces_into(&self, sys: &System, t: f64, y: &DVector<f64>, mode: &Mode, ops: &ModeOps, stuck_tau: &DVector<f64>, q: &DVector<f64>, w: &DVector<f64>, each_source: &[f64], f: &mut DVector<f64>) {
-        let n = sys.n();
-        let p = y.rows(0, n);
-        let v = y.rows(n, n);
+    /// The full-coordinate forces (one per node) into `f` from the elements' torques: each
+    /// shaft's, each damper's spring and viscous torque, each coupling's on its first side and
+    /// each source's (in `System::sources` order).
+    fn scatter(&self, sys: &System, shafts: &[f64], dampers: &[f64], couplings: impl Iterator<Item = f64>, each_source: &[f64], f: &mut [f64]) {
         f.fill(0.0);
-        for s in &self.shafts {
-            let tau = Self::shaft_torque(s, q, w);
+        for (s, &tau) in self.shafts.iter().zip(shafts) {
             add(f, s.a, -tau);
             add(f, s.b, tau);
         }
-        for (d, part) in sys.dampers.iter().enumerate() {
-            let seg = &part.law.segments[mode.segment[d]];
-            let tau = seg.spring_torque(part.g.dot(&p)) + part.law.viscous * part.g.dot(&v);
+        for (part, &tau) in sys.dampers.iter().zip(dampers) {
             add(f, part.spring_side(), -tau);
             add(f, part.output, tau);
         }
-        for (j, c) in sys.couplings.iter().enumerate() {
-            let tau = sys.coupling_torque(j, mode, ops, stuck_tau, t);
+        for (c, tau) in sys.couplings.iter().zip(couplings) {
             add(f, c.ends[0], tau);
             add(f, c.ends[1], -tau);
         }
@@ -150,14 +159,17 @@ impl ElementTorques {
         }
     }
 
-    /// The constraint reactions λ into `work.lambda`.
-    #[allow(clippy::too_many_arguments)]
-    fn reactions(&self, sys: &System, t: f64, y: &DVector<f64>, mode: &Mode, ops: &ModeOps, o: &Outputs, work: &mut ReactionWork) {
-        self.full_forces_into(sys, t, y, mode, ops, &o.stuck_tau, &o.angle, &o.speed, &o.each_source, &mut work.f);
-        for (i, r) in work.residual.iter_mut().enumerate() {
-            *r = self.inertia[i] * o.accel[i] - work.f[i];
+    /// The constraint reactions λ = reaction·residual, each entry formed as nalgebra's gemv
+    /// forms it (the first column's product, then a·x + y column by column), on plain slices.
+    fn reactions(&self, residual: &[f64], lambda: &mut [f64]) {
+        let (rows, m) = (self.reaction.nrows(), self.reaction.as_slice());
+        for (i, l) in lambda.iter_mut().enumerate() {
+            let mut s = m[i] * residual[0];
+            for (j, &r) in residual.iter().enumerate().skip(1) {
+                s = m[i + j * rows] * r + s;
+            }
+            *l = s;
         }
-        self.reaction.mul_to(&work.residual, &mut work.lambda);
     }
 }
 
