@@ -99,7 +99,7 @@ impl ElementTorques {
             // A coupling's torque on its first side is minus the torque it transmits.
             let coupling = o.friction_torque.iter().map(|&x| -x);
             self.scatter(sys, &work.shaft, &o.damper_elastic, coupling, &o.each_source, &mut work.f);
-            for ((r, &inertia), (&a, &f)) in work.residual.iter_mut().zip(&self.inertia).zip(o.accel.iter().zip(&work.f)) {
+            for ((r, &inertia), (&a, &f)) in work.residual.iter_mut().zip(&self.inertia).zip(o.accel.as_slice().iter().zip(&work.f)) {
                 *r = inertia * a - f;
             }
             self.reactions(&work.residual, &mut work.lambda);
