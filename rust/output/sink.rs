@@ -454,6 +454,46 @@ mod tests {
         assert_eq!((&torques.torque, torques.speed.len(), torques.energy.kinetic.len()), (&full.torque, 0, 0));
     }
 
+    /// The node accelerations over the nonzero entries of accel, taken again at each change of
+    /// the stuck set (and back), are those of the dense product accel·f bit for bit.
+    #[test]
+    fn sample_accelerations_follow_the_stuck_set_bit_for_bit() {
+        use std::sync::Arc;
+
+        use crate::driveline::damper::Damper;
+        use crate::driveline::model::Model;
+        use crate::driveline::system::{Mode, Play, Slip};
+        use crate::sources::Constant;
+
+        let mut m = Model::new();
+        m.inertia("e", 0.2).inertia("s", 0.01).inertia("c", 0.05).inertia("r", 0.04).inertia("w", 1.5)
+            .damper("d", "e", "c", Damper::linear(800.0, 6.0))
+            .planetary("pg", "s", "c", "r", -2.6)
+            .gear("fd", "r", "w", 3.5)
+            .shaft("hs", "w", "ground", 2000.0, 1.0)
+            .clutch("brake", "s", "ground", 40.0, 30.0)
+            .torque("e", Arc::new(Constant(25.0)));
+        let sys = m.compile().unwrap();
+        let mut y = DVector::zeros(sys.dim());
+        for i in 0..sys.n() {
+            y[i] = 0.01 * (i as f64 + 1.0);
+            y[sys.n() + i] = -0.3 * i as f64;
+        }
+        let mode = |brake: Slip, damper: Slip| Mode { slip: vec![brake, damper], segment: vec![0], play: vec![vec![Play::Engaged]] };
+        let modes = [mode(Slip::Stuck, Slip::Forward), mode(Slip::Forward, Slip::Backward), mode(Slip::Stuck, Slip::Stuck), mode(Slip::Stuck, Slip::Forward)];
+        let mut out = Outputs::new(&sys, Columns::of(Recorded::ALL));
+        let mut dense = vec![0.0; sys.node_names.len()];
+        for mode in &modes {
+            let ops = sys.mode_ops(mode);
+            let s = Sample { t: 0.1, y: &y, mode, ops: &ops, integrals: &|| [0.0; 3], e0: 0.0 };
+            out.evaluate(&sys, &s).unwrap();
+            sys.nodes_into((&ops.accel * sys.forces(0.1, &y, mode)).as_slice(), &mut dense);
+            let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(out.accel.as_slice()), bits(&dense), "{:?}", mode.slip);
+            assert!(out.accel.iter().any(|&a| a != 0.0));
+        }
+    }
+
     /// The size limit counts the recorded columns only: t and the speeds of two nodes are 3
     /// values a sample, everything 4·2 + 3 + 2·1 + 2 + 7 = 22 (two nodes, one damper, its
     /// hysteresis coupling, the damper's and the load's torques, t and the ledger).
