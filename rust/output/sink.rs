@@ -197,8 +197,7 @@ impl Outputs {
             pick(c.friction, &self.friction_torque),
             pick(c.sources, &self.source_torque),
         ];
-        // Without a branch per value: the common case reads every value anyway.
-        if columns.iter().all(|col| col.iter().fold(true, |ok, x| ok & x.is_finite())) {
+        if columns.iter().all(|col| col.iter().all(|x| x.is_finite())) {
             return Ok(());
         }
         let node = |i: usize| sys.node_names[i].clone();
