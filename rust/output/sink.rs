@@ -226,7 +226,9 @@ struct AccelMap {
 
 impl AccelMap {
     fn mul(&mut self, ops: &ModeOps, f: &[f64], out: &mut [f64]) {
-        if self.stuck.as_deref() != Some(ops.stuck.as_slice()) {
+        // Element by element: the slices' == is a call to memcmp, dearer at these lengths.
+        let same = self.stuck.as_ref().is_some_and(|k| k.len() == ops.stuck.len() && k.iter().zip(&ops.stuck).all(|(a, b)| a == b));
+        if !same {
             let a = &ops.accel;
             self.entries.clear();
             for j in 0..a.ncols() {
