@@ -173,7 +173,7 @@ impl Outputs {
             sys.nodes_into(&s.y.as_slice()[..n], self.angle.as_mut_slice());
         }
         if c.sources {
-            self.source_torque.fill(0.0);
+            clear(&mut self.source_torque);
             for (part, &tau) in sys.sources.iter().zip(&self.each_source) {
                 self.source_torque[part.node] += tau;
             }
@@ -211,6 +211,11 @@ impl Outputs {
     }
 }
 
+/// x = 0, at a constant length: a few stores, not a call to memset.
+fn clear(x: &mut [f64]) {
+    at_constant_size!(x.len(), |m| x[..m].fill(0.0));
+}
+
 /// A mode's accelerations a = accel·f over `accel`'s nonzero entries (column by column, each
 /// sum from +0), taken again only when the stuck set changes: `System::mode_ops` forms accel
 /// from the stuck set alone. Skipping the zero entries changes a sum only in the sign of a
@@ -240,7 +245,7 @@ impl AccelMap {
             }
             self.stuck = Some(ops.stuck.clone());
         }
-        out.fill(0.0);
+        clear(out);
         for &(i, j, a) in &self.entries {
             out[i] += f[j] * a;
         }
