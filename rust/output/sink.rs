@@ -212,7 +212,7 @@ impl Outputs {
 }
 
 /// x = 0, at a constant length: a few stores, not a call to memset.
-fn clear(x: &mut [f64]) {
+pub(crate) fn clear(x: &mut [f64]) {
     at_constant_size!(x.len(), |m| x[..m].fill(0.0));
 }
 

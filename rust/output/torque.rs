@@ -9,7 +9,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::output::sink::Outputs;
+use crate::output::sink::{clear, Outputs};
 use crate::driveline::system::{Mode, ModeOps, System};
 
 /// A shaft in full coordinates (None: ground).
@@ -141,7 +141,7 @@ impl ElementTorques {
     /// shaft's, each damper's spring and viscous torque, each coupling's on its first side and
     /// each source's (in `System::sources` order).
     fn scatter(&self, sys: &System, shafts: &[f64], dampers: &[f64], couplings: impl Iterator<Item = f64>, each_source: &[f64], f: &mut [f64]) {
-        f.fill(0.0);
+        clear(f);
         for (s, &tau) in self.shafts.iter().zip(shafts) {
             add(f, s.a, -tau);
             add(f, s.b, tau);
