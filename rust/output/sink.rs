@@ -67,16 +67,20 @@ pub(crate) struct Outputs {
     pub accel: DVector<f64>,
     pub damper_angle: Vec<f64>,
     pub damper_torque: Vec<f64>,
+    /// Each damper's spring and viscous torque (its torque without the friction elements'),
+    /// which the element torques' force balance reads.
+    pub damper_elastic: Vec<f64>,
     pub limiter_slip: Vec<f64>,
     pub friction_torque: Vec<f64>,
     /// Torque the sources put on each node (summed per node).
     pub source_torque: Vec<f64>,
     /// Each source's torque, in `System::sources` order.
     pub each_source: Vec<f64>,
-    /// The reduced accelerations and the stuck couplings' torques, from which the sinks that
-    /// keep element torques evaluate them (`ElementTorques::evaluate`).
-    pub reduced_accel: DVector<f64>,
-    pub stuck_tau: DVector<f64>,
+    /// The reduced accelerations.
+    reduced_accel: DVector<f64>,
+    /// The stuck couplings' torques.
+    stuck_tau: DVector<f64>,
+    accel_map: AccelMap,
     forces: DVector<f64>,
     scratch: DVector<f64>,
 }
@@ -91,12 +95,14 @@ impl Outputs {
             accel: DVector::zeros(nodes),
             damper_angle: vec![0.0; dampers],
             damper_torque: vec![0.0; dampers],
+            damper_elastic: vec![0.0; dampers],
             limiter_slip: vec![0.0; dampers],
             friction_torque: vec![0.0; sys.couplings.len()],
             source_torque: vec![0.0; nodes],
             each_source: vec![0.0; sys.sources.len()],
             reduced_accel: DVector::zeros(n),
             stuck_tau: DVector::zeros(0),
+            accel_map: AccelMap::default(),
             forces: DVector::zeros(n),
             scratch: DVector::zeros(n),
         }
@@ -121,9 +127,6 @@ impl Outputs {
 
     /// Every other column the sink reads, after `speeds` at the same sample.
     pub(crate) fn derived(&mut self, sys: &System, s: &Sample<'_>) -> Result<(), SolverError> {
-        fn pick(wanted: bool, col: &[f64]) -> &[f64] {
-            if wanted { col } else { &[] }
-        }
         let c = self.columns;
         if !c.beyond_speeds() {
             return Ok(());
@@ -133,57 +136,118 @@ impl Outputs {
         let v = s.y.rows(n, n);
         // The forces (and with them the sources' torques) only where a column needs them; a
         // stuck coupling's torque comes from them too.
-        if c.accel || c.sources || ((c.dampers || c.friction) && !s.ops.stuck.is_empty()) {
+        let stuck = (c.dampers || c.friction) && !s.ops.stuck.is_empty();
+        if c.accel || c.sources || stuck {
             sys.forces_and_sources_into(s.t, s.y, s.mode, &mut self.forces, &mut self.scratch, &mut self.each_source);
-            s.ops.accel.mul_to(&self.forces, &mut self.reduced_accel);
-            sys.stuck_torques_into(s.t, s.mode, s.ops, &self.forces, &mut self.stuck_tau);
         }
         if c.accel {
+            self.accel_map.mul(s.ops, self.forces.as_slice(), self.reduced_accel.as_mut_slice());
             sys.nodes_into(self.reduced_accel.as_slice(), self.accel.as_mut_slice());
         }
-        if c.dampers {
-            for (d, part) in sys.dampers.iter().enumerate() {
-                let theta = part.g.dot(&p);
-                let rate = part.g.dot(&v);
-                let seg = &part.law.segments[s.mode.segment[d]];
-                let friction = part.hysteresis.map_or(0.0, |j| -sys.coupling_torque(j, s.mode, s.ops, &self.stuck_tau, s.t));
-                self.damper_angle[d] = theta;
-                self.damper_torque[d] = seg.spring_torque(theta) + part.law.viscous * rate + friction;
-                self.limiter_slip[d] = part.limiter.map_or(0.0, |l| sys.couplings[l].g.dot(&p));
-            }
-        }
-        if c.angle {
-            sys.nodes_into(&s.y.as_slice()[..n], self.angle.as_mut_slice());
+        if stuck {
+            sys.stuck_torques_into(s.t, s.mode, s.ops, &self.forces, &mut self.stuck_tau);
         }
         if c.friction {
             for (j, x) in self.friction_torque.iter_mut().enumerate() {
                 *x = -sys.coupling_torque(j, s.mode, s.ops, &self.stuck_tau, s.t);
             }
         }
+        if c.dampers {
+            for (d, part) in sys.dampers.iter().enumerate() {
+                let theta = part.g.dot(&p);
+                let rate = part.g.dot(&v);
+                let seg = &part.law.segments[s.mode.segment[d]];
+                let friction = match part.hysteresis {
+                    None => 0.0,
+                    Some(j) if c.friction => self.friction_torque[j],
+                    Some(j) => -sys.coupling_torque(j, s.mode, s.ops, &self.stuck_tau, s.t),
+                };
+                let elastic = seg.spring_torque(theta) + part.law.viscous * rate;
+                self.damper_angle[d] = theta;
+                self.damper_elastic[d] = elastic;
+                self.damper_torque[d] = elastic + friction;
+                self.limiter_slip[d] = part.limiter.map_or(0.0, |l| sys.couplings[l].g.dot(&p));
+            }
+        }
+        if c.angle {
+            sys.nodes_into(&s.y.as_slice()[..n], self.angle.as_mut_slice());
+        }
         if c.sources {
-            self.source_torque.fill(0.0);
+            clear(&mut self.source_torque);
             for (part, &tau) in sys.sources.iter().zip(&self.each_source) {
                 self.source_torque[part.node] += tau;
             }
         }
-        // Names are looked up only for a value that is not finite (a clone per sample cost more
-        // than the rest of the outputs).
+        self.check_finite(sys, s.t)
+    }
+
+    /// The columns `derived` wrote, checked finite in one pass; names are looked up only for a
+    /// value that is not (a clone per sample cost more than the rest of the outputs).
+    fn check_finite(&self, sys: &System, t: f64) -> Result<(), SolverError> {
+        fn pick(wanted: bool, col: &[f64]) -> &[f64] {
+            if wanted { col } else { &[] }
+        }
+        let c = self.columns;
+        let columns: [&[f64]; 7] = [
+            pick(c.angle, self.angle.as_slice()),
+            pick(c.accel, self.accel.as_slice()),
+            pick(c.dampers, &self.damper_angle),
+            pick(c.dampers, &self.damper_torque),
+            pick(c.dampers, &self.limiter_slip),
+            pick(c.friction, &self.friction_torque),
+            pick(c.sources, &self.source_torque),
+        ];
+        if columns.iter().all(|col| col.iter().all(|x| x.is_finite())) {
+            return Ok(());
+        }
         let node = |i: usize| sys.node_names[i].clone();
         let damper = |i: usize| sys.dampers[i].name.clone();
         let coupling = |i: usize| sys.couplings[i].name.clone();
-        let columns: [(&[f64], &dyn Fn(usize) -> String); 7] = [
-            (pick(c.angle, self.angle.as_slice()), &node),
-            (pick(c.accel, self.accel.as_slice()), &node),
-            (pick(c.dampers, &self.damper_angle), &damper),
-            (pick(c.dampers, &self.damper_torque), &damper),
-            (pick(c.dampers, &self.limiter_slip), &damper),
-            (pick(c.friction, &self.friction_torque), &coupling),
-            (pick(c.sources, &self.source_torque), &node),
-        ];
-        let element = columns.iter().find_map(|(col, name)| col.iter().position(|x| !x.is_finite()).map(|i| name(i)));
-        match element {
-            Some(element) => Err(SolverError::NonFinite { t: s.t, element }),
+        let names: [&dyn Fn(usize) -> String; 7] = [&node, &node, &damper, &damper, &damper, &coupling, &node];
+        match columns.iter().enumerate().find_map(|(k, col)| col.iter().position(|x| !x.is_finite()).map(|i| (k, i))) {
+            Some((k, i)) => Err(SolverError::NonFinite { t, element: names[k](i) }),
             None => Ok(()),
+        }
+    }
+}
+
+/// x = 0, at a constant length: a few stores, not a call to memset.
+pub(crate) fn clear(x: &mut [f64]) {
+    at_constant_size!(x.len(), |m| x[..m].fill(0.0));
+}
+
+/// A mode's accelerations a = accel·f over `accel`'s nonzero entries (column by column, each
+/// sum from +0), taken again only when the stuck set changes: `System::mode_ops` forms accel
+/// from the stuck set alone. Skipping the zero entries changes a sum only in the sign of a
+/// zero result (finite forces), which the node accelerations (T·a over T's nonzero entries,
+/// summed from +0) do not see: they are the dense product's bit for bit.
+#[derive(Default)]
+struct AccelMap {
+    /// The stuck set the entries are of (None: not yet taken).
+    stuck: Option<Vec<usize>>,
+    /// (row, column, value) in column order.
+    entries: Vec<(usize, usize, f64)>,
+}
+
+impl AccelMap {
+    fn mul(&mut self, ops: &ModeOps, f: &[f64], out: &mut [f64]) {
+        // Element by element: the slices' == is a call to memcmp, dearer at these lengths.
+        let same = self.stuck.as_ref().is_some_and(|k| k.len() == ops.stuck.len() && k.iter().zip(&ops.stuck).all(|(a, b)| a == b));
+        if !same {
+            let a = &ops.accel;
+            self.entries.clear();
+            for j in 0..a.ncols() {
+                for i in 0..a.nrows() {
+                    if a[(i, j)] != 0.0 {
+                        self.entries.push((i, j, a[(i, j)]));
+                    }
+                }
+            }
+            self.stuck = Some(ops.stuck.clone());
+        }
+        clear(out);
+        for &(i, j, a) in &self.entries {
+            out[i] += f[j] * a;
         }
     }
 }
@@ -273,7 +337,7 @@ impl Sink for Recorder {
         let energy = if r.energy { Some(ledger(sys, s, &mut self.out.scratch)?) } else { None };
         let out = &self.out;
         if r.torques {
-            sys.torques.evaluate(sys, s.t, s.y, s.mode, s.ops, out, &mut self.reactions, &mut self.torque);
+            sys.torques.evaluate(sys, out, &mut self.reactions, &mut self.torque);
             if let Some(i) = self.torque.iter().position(|x| !x.is_finite()) {
                 return Err(SolverError::NonFinite { t: s.t, element: sys.torques.names[i].clone() });
             }
@@ -394,6 +458,46 @@ mod tests {
         // element torques alone are the full run's, from the columns computed for them
         let torques = simulate(&sys, &Options { record: Recorded { torques: true, ..Recorded::NONE }, ..opts.clone() }).unwrap();
         assert_eq!((&torques.torque, torques.speed.len(), torques.energy.kinetic.len()), (&full.torque, 0, 0));
+    }
+
+    /// The node accelerations over the nonzero entries of accel, taken again at each change of
+    /// the stuck set (and back), are those of the dense product accel·f bit for bit.
+    #[test]
+    fn sample_accelerations_follow_the_stuck_set_bit_for_bit() {
+        use std::sync::Arc;
+
+        use crate::driveline::damper::Damper;
+        use crate::driveline::model::Model;
+        use crate::driveline::system::{Mode, Play, Slip};
+        use crate::sources::Constant;
+
+        let mut m = Model::new();
+        m.inertia("e", 0.2).inertia("s", 0.01).inertia("c", 0.05).inertia("r", 0.04).inertia("w", 1.5)
+            .damper("d", "e", "c", Damper::linear(800.0, 6.0))
+            .planetary("pg", "s", "c", "r", -2.6)
+            .gear("fd", "r", "w", 3.5)
+            .shaft("hs", "w", "ground", 2000.0, 1.0)
+            .clutch("brake", "s", "ground", 40.0, 30.0)
+            .torque("e", Arc::new(Constant(25.0)));
+        let sys = m.compile().unwrap();
+        let mut y = DVector::zeros(sys.dim());
+        for i in 0..sys.n() {
+            y[i] = 0.01 * (i as f64 + 1.0);
+            y[sys.n() + i] = -0.3 * i as f64;
+        }
+        let mode = |brake: Slip, damper: Slip| Mode { slip: vec![brake, damper], segment: vec![0], play: vec![vec![Play::Engaged]] };
+        let modes = [mode(Slip::Stuck, Slip::Forward), mode(Slip::Forward, Slip::Backward), mode(Slip::Stuck, Slip::Stuck), mode(Slip::Stuck, Slip::Forward)];
+        let mut out = Outputs::new(&sys, Columns::of(Recorded::ALL));
+        let mut dense = vec![0.0; sys.node_names.len()];
+        for mode in &modes {
+            let ops = sys.mode_ops(mode);
+            let s = Sample { t: 0.1, y: &y, mode, ops: &ops, integrals: &|| [0.0; 3], e0: 0.0 };
+            out.evaluate(&sys, &s).unwrap();
+            sys.nodes_into((&ops.accel * sys.forces(0.1, &y, mode)).as_slice(), &mut dense);
+            let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(out.accel.as_slice()), bits(&dense), "{:?}", mode.slip);
+            assert!(out.accel.iter().any(|&a| a != 0.0));
+        }
     }
 
     /// The size limit counts the recorded columns only: t and the speeds of two nodes are 3
