@@ -1024,6 +1024,25 @@ mod tests {
         assert!(matches!(Row::new(&nalgebra::DVector::from_vec(vec![0.0, 2.0])), Row::Sum(ref e) if e[..] == [(1, 2.0)]));
     }
 
+    /// K·p and C·v in one pass over the union of their patterns are each matrix's own sparse
+    /// product bit for bit, where the patterns differ too (an entry of K where C has none, and
+    /// the other way round), with signed zeros in the state.
+    #[test]
+    fn the_paired_product_is_each_matrix_own_bit_for_bit() {
+        use super::{Sparse, SparsePair};
+        let k = nalgebra::DMatrix::from_row_slice(3, 3, &[2.0, -1.0, 0.0, -1.0, 2.5, 0.0, 0.0, 0.0, 0.0]);
+        let c = nalgebra::DMatrix::from_row_slice(3, 3, &[0.0, 0.0, 0.0, 0.0, 0.3, -0.3, 0.0, -0.3, 0.3]);
+        let pair = SparsePair::new(&k, &c);
+        assert_eq!(pair.entries.len(), 7, "the union of 4 and 4 entries sharing one");
+        for (p, v) in [([0.1, -0.2, 0.7], [3.0, -0.0, 0.0]), ([-0.0, 0.0, -0.0], [0.0, -0.0, -0.0]), ([1e-300, -1e300, 0.5], [-2.0, 1e-320, 7.0])] {
+            let (mut kp, mut cv, mut kp1, mut cv1) = ([0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3]);
+            pair.mul(&p, &v, &mut kp, &mut cv);
+            Sparse::new(&k).mul(&p, &mut kp1);
+            Sparse::new(&c).mul(&v, &mut cv1);
+            assert_eq!((kp.map(f64::to_bits), cv.map(f64::to_bits)), (kp1.map(f64::to_bits), cv1.map(f64::to_bits)), "{p:?} {v:?}");
+        }
+    }
+
     fn column(res: &crate::Trajectory, name: &str) -> Vec<f64> {
         let k = res.friction_names.iter().position(|n| n == name).unwrap();
         res.friction_torque.iter().skip(k).step_by(res.friction_names.len()).copied().collect()
