@@ -5,6 +5,7 @@
 //!   valgrind --tool=callgrind target/release/deps/profile_damper-* engine_start [METHOD [RTOL]]
 //!   valgrind --tool=callgrind target/release/deps/profile_damper-* engine_start_speeds [METHOD [RTOL]]
 //!   valgrind --tool=callgrind target/release/deps/profile_damper-* engine_start_metrics [METHOD]
+//!   valgrind --tool=callgrind target/release/deps/profile_damper-* engine_start_study_metrics [METHOD]
 //!   valgrind --tool=callgrind target/release/deps/profile_damper-* engine_start_speeds_again [METHOD [RTOL]]
 //!   valgrind --tool=callgrind target/release/deps/profile_damper-* engine_start_metrics_again [METHOD]
 //!
@@ -15,7 +16,10 @@
 //! atol scaled with it, when given); `engine_start_speeds`: the same run recording the node
 //! speeds only (`Options::record`, what the work-precision peers write);
 //! `engine_start_metrics`: the same run through `run_batch`, metrics only (what `sweep_100`
-//! measures per case). The `_again` forms build the fixture's model once more before the one
+//! measures per case); `engine_start_study_metrics`: the same run with the study's windows
+//! (drag, crank, start, ignition to idle, idle; `ht.scenarios.engine_start`) and signals (every
+//! node's speed and acceleration, the damper's angle and torque: `ht.metrics.default_signals`),
+//! what a case of the study's sweep streams. The `_again` forms build the fixture's model once more before the one
 //! they run (a sweep's second case with the same engine): their count minus the plain form's
 //! is the cost of building the model again. Each prints the statistics and a digest of every output value, which
 //! stays the same when a change to the core leaves the arithmetic bit for bit.
@@ -23,7 +27,7 @@
 mod fixtures;
 
 use hevtorsion::test_models::two_inertias;
-use hevtorsion::{run_batch, simulate, Case, Method, Options, Recorded, Trajectory};
+use hevtorsion::{run_batch, simulate, Case, Edge, Method, MetricSpec, Options, Quantity, Recorded, Signal, Trajectory, WindowSpec};
 
 fn damper_case(rtol: f64, method: Method, record: Recorded) -> Trajectory {
     let sys = two_inertias().compile().unwrap();
@@ -45,6 +49,35 @@ fn report(r: &Trajectory) -> String {
     let energy = digest(ledger.iter().flat_map(|c| c.iter().copied()));
     let residual = e.residual.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     format!("digest {outputs:016x}, energy digest {energy:016x}, largest |energy residual| {residual:.3e} J")
+}
+
+/// The windows and signals of the study's engine start (python/hevtorsion/zhang2024/scenarios.py,
+/// `engine_start` with its defaults: drag from 0.5 s, the idle window the last 0.5 s), its
+/// ignition and idle speeds read from the fixture file's engine.
+fn study_metrics(name: &str) -> MetricSpec {
+    let path = format!("{}/benches/fixtures/{name}.json", env!("CARGO_MANIFEST_DIR"));
+    let file: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).expect("the fixture")).expect("JSON");
+    let spec = &file["spec"];
+    let engine = spec["sources"].as_array().and_then(|s| s.iter().find(|s| s["kind"] == "engine")).expect("an engine source");
+    let level = |v: &serde_json::Value| v.as_f64().expect("a speed");
+    let (ignition, idle) = (level(&engine["ignition_speed"]), level(&engine["governor"]["target_speed"]));
+    let crossing = |level: f64, after: Option<Edge>| Edge::Crossing { node: "engine".into(), level, after: after.map(Box::new) };
+    let fired = crossing(ignition, None);
+    let idling = crossing(idle, Some(fired.clone()));
+    let window = |name: &str, start: Edge, end: Edge, after: Option<Edge>| WindowSpec { name: name.into(), start, end, after };
+    let nodes = spec["nodes"].as_array().expect("nodes").iter().map(|n| n["name"].as_str().expect("a node name").to_string());
+    let mut signals: Vec<Signal> = nodes.flat_map(|n| [Quantity::Speed, Quantity::Accel].map(|quantity| Signal { quantity, element: n.clone() })).collect();
+    signals.extend([Quantity::DamperAngle, Quantity::DamperTorque].map(|quantity| Signal { quantity, element: "damper".into() }));
+    MetricSpec {
+        windows: vec![
+            window("drag", Edge::Time(0.5), fired.clone(), None),
+            window("crank", crossing(0.5, None), fired.clone(), None),
+            window("start", Edge::Time(0.5), idling.clone(), None),
+            window("ignition_to_idle", fired, idling.clone(), None),
+            window("idle", Edge::End { before: 0.5 }, Edge::End { before: 0.0 }, Some(idling)),
+        ],
+        signals,
+    }
 }
 
 fn main() {
@@ -70,12 +103,14 @@ fn main() {
             let r = simulate(&model(&fx).compile().unwrap(), &Options { method, rtol, atol, record, ..fx.options }).unwrap();
             println!("{:?}\n{}", r.stats, report(&r));
         }
-        "engine_start_metrics" => {
+        "engine_start_metrics" | "engine_start_study_metrics" => {
             let fx = fixtures::load("engine_start_2p5s");
-            let case = Case { model: model(&fx), options: Options { method, ..fx.options }, metrics: fixtures::engine_start_metrics() };
+            let metrics = if arg == "engine_start_metrics" { fixtures::engine_start_metrics() } else { study_metrics("engine_start_2p5s") };
+            let case = Case { model: model(&fx), options: Options { method, ..fx.options }, metrics };
             let o = run_batch(&[case], Some(1), false).unwrap().pop().unwrap().unwrap();
             let values = o.windows.iter().flat_map(|w| w.signals.iter().flat_map(|s| [s.mean, s.min, s.max, s.pp, s.rms]));
-            println!("{:?}\ndigest {:016x}", o.stats, digest(values));
+            let bounds = o.windows.iter().flat_map(|w| [w.t0, w.t1, w.count as f64]);
+            println!("{:?}\ndigest {:016x}, windows' bounds and counts {:016x}", o.stats, digest(values), digest(bounds));
         }
         rtol => {
             let record = match std::env::args().nth(3).as_deref() {

@@ -6,10 +6,12 @@
 //! (`Record`) is evaluated by feeding its samples through the same code (`evaluate`), so a
 //! batch and a kept trajectory give the same instants and numbers.
 
+use nalgebra::DVector;
+
 use crate::error::{finite, non_negative, ModelError, SolverError};
 use crate::output::sink::{last_sample_time, Columns, Outputs, Sample, Sink};
 use crate::solver::simulate::Options;
-use crate::driveline::system::System;
+use crate::driveline::system::{Mode, ModeOps, System};
 
 /// One edge of an evaluation window.
 #[derive(Debug, Clone, PartialEq)]
@@ -140,6 +142,17 @@ struct Point {
     t: f64,
     speed: Vec<f64>,
     values: Vec<f64>,
+    /// Whether `values` holds the signal values (a sample no window takes has none).
+    filled: bool,
+}
+
+/// Which sample `Tracker::take` asks the signal values of.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Asked {
+    /// The sample being taken.
+    Newest,
+    /// The one before it, left without values, which a window opening at the newest takes.
+    Previous,
 }
 
 struct Window {
@@ -170,8 +183,31 @@ struct Tracker {
 pub(crate) struct Accumulator {
     tracker: Tracker,
     /// The output columns the signals read: the node speeds at every sample (the windows'
-    /// crossings read them), the rest only at samples a window may take.
+    /// crossings read them), the rest only at samples a window takes.
     out: Outputs,
+    /// The last sample, held while a window whose start is still pending may open at the next
+    /// sample and take it.
+    held: Held,
+}
+
+/// The state of a sample whose signals are not evaluated yet, and the mode it lies in: a
+/// window that opens at the next sample takes this one too when it lies inside.
+struct Held {
+    t: f64,
+    y: DVector<f64>,
+    /// The mode of the held sample and its maps, copied only when it differs from the one held
+    /// before (a mode changes at events, not from sample to sample).
+    mode: Option<(Mode, ModeOps)>,
+}
+
+impl Held {
+    fn hold(&mut self, s: &Sample<'_>) {
+        self.t = s.t;
+        self.y.copy_from(s.y);
+        if self.mode.as_ref().map_or(true, |(m, _)| m != s.mode) {
+            self.mode = Some((s.mode.clone(), s.ops.clone()));
+        }
+    }
 }
 
 impl Accumulator {
@@ -186,13 +222,26 @@ impl Accumulator {
         let tracker = Tracker::new(&sys.node_names, &dampers, last_sample_time(opts.t_end, rate), spec)?;
         let reads = |f: fn(Quantity) -> bool| tracker.signals.iter().any(|&(q, _)| f(q));
         let columns = Columns { accel: reads(|q| q == Quantity::Accel), dampers: reads(|q| matches!(q, Quantity::DamperAngle | Quantity::DamperTorque)), ..Columns::NONE };
-        Ok(Accumulator { out: Outputs::new(sys, columns), tracker })
+        let held = Held { t: f64::NAN, y: DVector::zeros(sys.dim()), mode: None };
+        Ok(Accumulator { out: Outputs::new(sys, columns), tracker, held })
     }
 
     /// The metrics of the whole run, or the first window an edge or a sample is missing from.
     pub(crate) fn finish(&self) -> Result<Vec<WindowMetrics>, ModelError> {
         self.tracker.finish()
     }
+}
+
+/// The signals' values at `s` into `p` (the point of that sample, with its node speeds).
+fn fill(out: &mut Outputs, sys: &System, s: &Sample<'_>, signals: &[(Quantity, usize)], p: &mut Point) -> Result<(), SolverError> {
+    out.derived(sys, s)?;
+    p.values.extend(signals.iter().map(|&(q, i)| match q {
+        Quantity::Speed => p.speed[i],
+        Quantity::Accel => out.accel[i],
+        Quantity::DamperAngle => out.damper_angle[i],
+        Quantity::DamperTorque => out.damper_torque[i],
+    }));
+    Ok(())
 }
 
 /// A finished run's columns as the metrics read them: row-major, one row per output instant
@@ -324,18 +373,14 @@ impl Tracker {
     fn feed(&mut self) {
         let newest = self.history.len() - 1;
         for w in &mut self.windows {
-            let EdgeState::Known(t0) = self.edges[w.start] else { continue };
-            let end = match self.edges[w.end] {
-                EdgeState::Known(t1) => t1,
-                EdgeState::Pending { .. } => f64::INFINITY,
-            };
+            let Some((t0, end)) = span(&self.edges, w) else { continue };
             // a window that opens now takes the previous sample too if it lies inside
             let first = if !w.open && newest > 0 { newest - 1 } else { newest };
             w.open = true;
             for i in first..=newest {
                 let p = &self.history[i];
                 if p.t >= t0 && p.t <= end {
-                    debug_assert_eq!(p.values.len(), w.running.len(), "a sample a window takes has its signal values (may_take)");
+                    debug_assert!(p.filled && p.values.len() == w.running.len(), "a sample a window takes has its signal values (take)");
                     w.count += 1;
                     for (r, &x) in w.running.iter_mut().zip(&p.values) {
                         r.push(w.count, x);
@@ -392,27 +437,28 @@ impl Sink for Accumulator {
     }
 
     /// The signals' columns (a force evaluation where they include accelerations) are evaluated
-    /// only where a window may take the sample: the node speeds first find the edges this
-    /// sample resolves, then the samples before a window's known start and after every known
-    /// end are left out (between idle speed and the idle window of an engine start, a third
-    /// of its samples).
+    /// only at the samples a window takes: the node speeds first find the edges this sample
+    /// resolves; a window that opens here takes the sample before it too when that lies inside,
+    /// so a sample is held (its state and mode kept, unevaluated) while a window's start is
+    /// pending, and evaluated at the next sample only if the window opening there takes it.
+    /// Before a window's known start and after every known end nothing is evaluated (before the
+    /// engine of an engine start first moves, and between idle speed and the idle window).
     fn sample(&mut self, sys: &System, s: &Sample<'_>) -> Result<(), SolverError> {
         self.out.speeds(sys, s)?;
         let mut point = self.tracker.recycle(self.out.speed.len());
         point.speed.extend_from_slice(self.out.speed.as_slice());
-        self.tracker.push(s.t, point);
-        if self.tracker.may_take(s.t) {
-            self.out.derived(sys, s)?;
-            let out = &self.out;
-            let newest = self.tracker.history.last_mut().expect("the sample just pushed");
-            newest.values.extend(self.tracker.signals.iter().map(|&(q, i)| match q {
-                Quantity::Speed => out.speed[i],
-                Quantity::Accel => out.accel[i],
-                Quantity::DamperAngle => out.damper_angle[i],
-                Quantity::DamperTorque => out.damper_torque[i],
-            }));
+        let (out, held) = (&mut self.out, &self.held);
+        let hold = self.tracker.take(s.t, point, |asked, signals, p| match asked {
+            Asked::Newest => fill(out, sys, s, signals, p),
+            Asked::Previous => {
+                debug_assert_eq!(held.t, p.t, "the sample asked for is the one held");
+                let (mode, ops) = held.mode.as_ref().expect("a held sample keeps its mode");
+                fill(out, sys, &Sample { t: held.t, y: &held.y, mode, ops, integrals: &|| [0.0; 3], e0: 0.0 }, signals, p)
+            }
+        })?;
+        if hold {
+            self.held.hold(s);
         }
-        self.tracker.feed();
         Ok(())
     }
 }
@@ -424,21 +470,46 @@ impl Tracker {
         let mut point = if self.history.len() == HISTORY {
             self.history.remove(0)
         } else {
-            Point { index: 0, t: 0.0, speed: Vec::with_capacity(nodes), values: Vec::with_capacity(self.signals.len()) }
+            Point { index: 0, t: 0.0, speed: Vec::with_capacity(nodes), values: Vec::with_capacity(self.signals.len()), filled: false }
         };
         point.speed.clear();
         point.values.clear();
+        point.filled = false;
         point
     }
 
-    /// Take one sample at time t (its node speeds and signal values filled in).
-    fn insert(&mut self, t: f64, point: Point) {
+    /// Take one sample at time t, its node speeds and signal values filled in.
+    fn insert(&mut self, t: f64, mut point: Point) {
+        point.filled = true;
         self.push(t, point);
         self.feed();
     }
 
-    /// Add a sample with its node speeds and find the edges it resolves; its signal values
-    /// may follow, before `feed`.
+    /// Take the sample at t with its node speeds (`point.speed`): find the edges it resolves,
+    /// have `fill` write the signal values of each sample a window takes (this one; the one
+    /// before, when it was left without values and a window opening here takes it too), then
+    /// feed the windows. Returns whether this sample was left without values while a window's
+    /// start is pending: that window may open at the next sample and take it, so the caller
+    /// keeps what `fill` needs to evaluate it then.
+    fn take<E>(&mut self, t: f64, point: Point, mut fill: impl FnMut(Asked, &[(Quantity, usize)], &mut Point) -> Result<(), E>) -> Result<bool, E> {
+        self.push(t, point);
+        let newest = self.history.len() - 1;
+        if newest > 0 && !self.history[newest - 1].filled && self.opening_takes_previous() {
+            fill(Asked::Previous, &self.signals, &mut self.history[newest - 1])?;
+            self.history[newest - 1].filled = true;
+        }
+        let hold = if self.takes_newest() {
+            fill(Asked::Newest, &self.signals, &mut self.history[newest])?;
+            self.history[newest].filled = true;
+            false
+        } else {
+            self.may_open()
+        };
+        self.feed();
+        Ok(hold)
+    }
+
+    /// Add a sample with its node speeds and find the edges it resolves.
     fn push(&mut self, t: f64, mut point: Point) {
         point.index = self.history.last().map_or(0, |p| p.index + 1);
         point.t = t;
@@ -446,18 +517,43 @@ impl Tracker {
         self.resolve_edges();
     }
 
-    /// Whether some window may take the sample at t, with the edges found up to it: all but
-    /// those whose start is known and later, or whose end is known and earlier. A start still
-    /// pending may fall on this sample (or, when found at the next one, on this one again by
-    /// rounding), so it counts as open; the sample before a window that opens is taken only
-    /// if it lies inside, which it then did by this rule.
-    fn may_take(&self, t: f64) -> bool {
-        self.windows.iter().any(|w| {
-            let closed = matches!(self.edges[w.end], EdgeState::Known(t1) if t > t1);
-            let ahead = matches!(self.edges[w.start], EdgeState::Known(t0) if t < t0);
-            !(closed || ahead)
-        })
+    /// Whether `feed` will take the newest sample into some window, with the edges found up to
+    /// it: a window whose start is known and not later, and whose end is not known and earlier.
+    fn takes_newest(&self) -> bool {
+        let t = self.history.last().expect("a sample pushed").t;
+        self.windows.iter().any(|w| self.inside(w, t))
     }
+
+    /// Whether a window that opens at the newest sample (its start found there) will take the
+    /// sample before it too, which it does when that lies inside (`feed`).
+    fn opening_takes_previous(&self) -> bool {
+        let h = &self.history;
+        h.len() > 1 && self.windows.iter().any(|w| !w.open && self.inside(w, h[h.len() - 2].t))
+    }
+
+    /// Whether some window's start is still pending with its end not known to lie before the
+    /// newest sample: it may open at the next sample and take this one.
+    fn may_open(&self) -> bool {
+        let t = self.history.last().expect("a sample pushed").t;
+        self.windows.iter().any(|w| matches!(self.edges[w.start], EdgeState::Pending { .. }) && !matches!(self.edges[w.end], EdgeState::Known(t1) if t > t1))
+    }
+
+    /// Whether window `w` takes a sample at t: its start known at or before t, its end not known
+    /// before t (`feed`'s test).
+    fn inside(&self, w: &Window, t: f64) -> bool {
+        span(&self.edges, w).is_some_and(|(t0, end)| t >= t0 && t <= end)
+    }
+}
+
+/// A window's start and end as far as they are known: none while its start is pending, an
+/// end still pending as infinity.
+fn span(edges: &[EdgeState], w: &Window) -> Option<(f64, f64)> {
+    let EdgeState::Known(t0) = edges[w.start] else { return None };
+    let end = match edges[w.end] {
+        EdgeState::Known(t1) => t1,
+        EdgeState::Pending { .. } => f64::INFINITY,
+    };
+    Some((t0, end))
 }
 
 #[cfg(test)]
@@ -498,44 +594,172 @@ mod tests {
         assert_eq!(w[1].count, 2);
     }
 
-    /// Samples before a window's known start and after every known end are not asked for
-    /// their signal values; a pending start keeps them asked for.
+    /// Feed `speed` (node "a", one sample a second) through `take`, each sample's signal value
+    /// its speed: which samples were asked for at their own time, which later (the one before
+    /// a window that opens), and which were held.
+    fn asked_for(tr: &mut Tracker, speed: &[f64]) -> (Vec<bool>, Vec<bool>, Vec<bool>) {
+        let (mut now, mut later, mut held) = (vec![false; speed.len()], vec![false; speed.len()], Vec::new());
+        for (k, &v) in speed.iter().enumerate() {
+            let mut point = tr.recycle(1);
+            point.speed.push(v);
+            let hold = tr
+                .take(k as f64, point, |asked, _, p| {
+                    match asked {
+                        Asked::Newest => now[p.index] = true,
+                        Asked::Previous => later[p.index] = true,
+                    }
+                    p.values.push(speed[p.index]);
+                    Ok::<(), ()>(())
+                })
+                .unwrap();
+            held.push(hold);
+        }
+        (now, later, held)
+    }
+
+    /// Only the samples a window takes are asked for their signal values: none before a
+    /// window's known start or after every known end; while a start is pending a sample is
+    /// held, and asked for at the next sample only if the window opening there takes it.
     #[test]
-    fn only_samples_a_window_may_take_need_values() {
+    fn only_samples_a_window_takes_are_asked_for_values() {
         let up = Edge::Crossing { node: "a".into(), level: 2.0, after: None };
         let spec = MetricSpec {
             windows: vec![
                 WindowSpec { name: "rise".into(), start: Edge::Time(1.0), end: up.clone(), after: None },
-                WindowSpec { name: "tail".into(), start: Edge::End { before: 2.0 }, end: Edge::End { before: 0.0 }, after: Some(up) },
+                WindowSpec { name: "tail".into(), start: Edge::End { before: 2.0 }, end: Edge::End { before: 0.0 }, after: Some(up.clone()) },
             ],
             signals: vec![Signal { quantity: Quantity::Speed, element: "a".into() }],
         };
-        let mut tr = Tracker::new(&["a".into()], &[], 9.0, &spec).unwrap();
         let speed = [0.0, 0.5, 1.0, 1.5, 2.5, 3.0, 3.0, 3.0, 3.0, 3.0];
-        let mut asked = Vec::new();
-        for (k, &v) in speed.iter().enumerate() {
-            let mut point = tr.recycle(1);
-            point.speed.push(v);
-            tr.push(k as f64, point);
-            let take = tr.may_take(k as f64);
-            if take {
-                tr.history.last_mut().unwrap().values.push(v);
-            }
-            asked.push(take);
-            tr.feed();
-        }
+        let mut tr = Tracker::new(&["a".into()], &[], 9.0, &spec).unwrap();
+        let (now, later, held) = asked_for(&mut tr, &speed);
         // rise: t = 1 up to the crossing at t = 3.5 (found at sample 4); tail: t = 7 … 9
-        assert_eq!(asked, [false, true, true, true, false, false, false, true, true, true]);
+        assert_eq!(now, [false, true, true, true, false, false, false, true, true, true]);
+        assert!(!later.contains(&true) && !held.contains(&true));
         let w = tr.finish().unwrap();
         assert_eq!((w[0].t0, w[0].t1, w[0].count), (1.0, 3.5, 3));
         assert_eq!((w[1].t0, w[1].count, w[1].signals[0].mean), (7.0, 3, 3.0));
-        // With a start still pending every sample is asked for.
-        let spec = MetricSpec { windows: vec![WindowSpec { name: "after".into(), start: Edge::Crossing { node: "a".into(), level: 2.0, after: None }, end: Edge::Time(9.0), after: None }], ..spec };
-        let mut tr = Tracker::new(&["a".into()], &[], 9.0, &spec).unwrap();
-        let mut point = tr.recycle(1);
-        point.speed.push(0.0);
-        tr.push(0.0, point);
-        assert!(tr.may_take(0.0));
+        // A start still pending: the samples are held, not evaluated, until it is found at
+        // sample 4 (t = 3.5), which takes sample 4 on and not sample 3.
+        let after = |start: Edge| MetricSpec { windows: vec![WindowSpec { name: "after".into(), start, end: Edge::Time(9.0), after: None }], ..spec.clone() };
+        let mut tr = Tracker::new(&["a".into()], &[], 9.0, &after(up)).unwrap();
+        let (now, later, held) = asked_for(&mut tr, &speed);
+        assert_eq!(now, [false, false, false, false, true, true, true, true, true, true]);
+        assert!(!later.contains(&true));
+        assert_eq!(held, [true, true, true, true, false, false, false, false, false, false]);
+        assert_eq!(tr.finish().unwrap()[0].count, 6);
+        // Found at sample 2 by interpolation that rounds onto sample 1 (t = 1): sample 1,
+        // held, is asked for then.
+        let below = 1.0 - f64::EPSILON / 2.0;
+        let mut tr = Tracker::new(&["a".into()], &[], 9.0, &after(Edge::Crossing { node: "a".into(), level: 1.0, after: None })).unwrap();
+        let (now, later, held) = asked_for(&mut tr, &[0.0, below, 2.0, 3.0]);
+        assert_eq!((now, later, held), (vec![false, false, true, true], vec![false, true, false, false], vec![true, true, false, false]));
+        let w = tr.finish().unwrap();
+        assert_eq!((w[0].t0, w[0].count, w[0].signals[0].min), (1.0, 3, below));
+    }
+
+    /// A small xorshift generator for the randomized tests (no dependency for it).
+    struct Rng(u64);
+
+    impl Rng {
+        fn next(&mut self) -> u64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            self.0
+        }
+
+        fn below(&mut self, n: usize) -> usize {
+            (self.next() % n as u64) as usize
+        }
+
+        fn pick<T: Clone>(&mut self, from: &[T]) -> T {
+            from[self.below(from.len())].clone()
+        }
+    }
+
+    const LEVELS: [f64; 6] = [-1.0, 0.0, 0.5, 1.0, 2.0, 3.5];
+
+    /// A random edge: a time on or between the samples (t = k / 10), an end offset, or a
+    /// crossing of a level, after another edge up to `depth` deep.
+    fn random_edge(rng: &mut Rng, depth: usize, n: usize) -> Edge {
+        match rng.below(if depth == 0 { 2 } else { 4 }) {
+            0 => Edge::Time((rng.below(2 * n + 2) as f64 - 1.0) / 20.0),
+            1 => Edge::End { before: rng.below(n / 2 + 2) as f64 / 10.0 },
+            _ => {
+                let after = if rng.below(2) == 0 { None } else { Some(Box::new(random_edge(rng, depth - 1, n))) };
+                Edge::Crossing { node: rng.pick(&["a", "b"]).into(), level: rng.pick(&LEVELS), after }
+            }
+        }
+    }
+
+    /// Random records with random windows (crossings that chain, plateaus at a level, a value
+    /// just below a level followed by a jump, so that a crossing rounds onto the sample before
+    /// it): the values asked for on demand (`take`, as a run streams them) give exactly the
+    /// metrics of the record with every value present (`evaluate`), or the same error.
+    #[test]
+    fn values_on_demand_give_the_metrics_of_every_value() {
+        let mut rng = Rng(0x9e3779b97f4a7c15);
+        let names: Vec<String> = vec!["a".into(), "b".into()];
+        let dampers: Vec<String> = vec!["d".into()];
+        let signals = [(Quantity::Speed, "b"), (Quantity::DamperAngle, "d"), (Quantity::Speed, "a")].map(|(quantity, e)| Signal { quantity, element: e.into() }).to_vec();
+        let special = [1.0 - f64::EPSILON / 2.0, 2.0 - f64::EPSILON, 0.5 - f64::EPSILON / 4.0, 1e18, -1e18];
+        let (mut ok, mut refused, mut later, mut held, mut skipped) = (0, 0, 0, 0, 0);
+        for _ in 0..4000 {
+            let n = 2 + rng.below(40);
+            let t: Vec<f64> = (0..n).map(|k| k as f64 / 10.0).collect();
+            let mut speed = vec![0.0; 2 * n];
+            let mut a = rng.pick(&[-1.0, 0.0, 0.5]);
+            for k in 0..n {
+                a += rng.pick(&[-0.5, 0.0, 0.5, 1.0]);
+                let b = if rng.below(6) == 0 { rng.pick(&special) } else { rng.pick(&LEVELS) + rng.pick(&[-0.5, 0.0, 0.0, 0.5]) };
+                speed[2 * k] = if rng.below(8) == 0 { rng.pick(&special) } else { a };
+                speed[2 * k + 1] = b;
+            }
+            let angle: Vec<f64> = (0..n).map(|_| rng.next() as f64 / u64::MAX as f64 - 0.5).collect();
+            let windows = (0..1 + rng.below(3))
+                .map(|i| {
+                    let after = if rng.below(3) == 0 { Some(random_edge(&mut rng, 1, n)) } else { None };
+                    WindowSpec { name: format!("w{i}"), start: random_edge(&mut rng, 2, n), end: random_edge(&mut rng, 2, n), after }
+                })
+                .collect();
+            let spec = MetricSpec { windows, signals: signals.clone() };
+            let rec = Record { t: &t, node_names: &names, speed: &speed, accel: &[], damper_names: &dampers, damper_angle: &angle, damper_torque: &[] };
+            let every = evaluate(&rec, &spec);
+            let mut tr = Tracker::new(&names, &dampers, t[n - 1], &spec).unwrap();
+            let mut asked = vec![false; n];
+            for k in 0..n {
+                let mut point = tr.recycle(2);
+                point.speed.extend_from_slice(&speed[2 * k..2 * k + 2]);
+                let hold = tr
+                    .take(t[k], point, |how, sig, p| {
+                        let i = p.index;
+                        assert!(!asked[i], "sample {i} asked for twice");
+                        asked[i] = true;
+                        later += (how == Asked::Previous) as usize;
+                        p.values.extend(sig.iter().map(|&(q, j)| if q == Quantity::DamperAngle { angle[i] } else { speed[2 * i + j] }));
+                        Ok::<(), ()>(())
+                    })
+                    .unwrap();
+                held += hold as usize;
+            }
+            skipped += asked.iter().filter(|&&a| !a).count();
+            let streamed = tr.finish();
+            match (&every, &streamed) {
+                (Ok(x), Ok(y)) => {
+                    assert_eq!(x, y, "{spec:?}");
+                    ok += 1;
+                }
+                (Err(x), Err(y)) => {
+                    assert_eq!(x, y, "{spec:?}");
+                    refused += 1;
+                }
+                _ => panic!("{spec:?}: {every:?} against {streamed:?}"),
+            }
+        }
+        // every path was exercised: windows measured and refused, samples held, asked for at
+        // the next sample, and never asked for
+        assert!(ok > 500 && refused > 500 && later > 20 && held > 1000 && skipped > 1000, "{ok} {refused} {later} {held} {skipped}");
     }
 
     #[test]
@@ -575,5 +799,38 @@ mod tests {
         assert!(out.windows[0].t1 > out.windows[0].t0 && out.windows[1].count >= 100);
         let short = Record { speed: &tr.speed[1..], ..rec };
         assert!(matches!(evaluate(&short, &spec), Err(ModelError::Invalid { parameter, .. }) if parameter == "speed"));
+    }
+
+    /// Windows whose starts are pending crossings, in a run: the samples held while they are
+    /// pending (their state and mode kept, evaluated only if the window opening at the next
+    /// sample takes them) give the metrics of the kept trajectory with every value present,
+    /// bit for bit.
+    #[test]
+    fn held_samples_give_the_metrics_of_the_kept_trajectory() {
+        use crate::analysis::batch::{run_case, Case};
+        use crate::sources::{Harmonic, TorqueSource};
+        use std::sync::Arc;
+
+        let mut m = Model::new();
+        m.inertia("a", 0.2).inertia("b", 0.05).damper("d", "a", "b", crate::Damper::linear(500.0, 4.0));
+        let drive: Arc<dyn TorqueSource> = Arc::new(Harmonic::new("a", 20.0, vec![30.0], vec![60.0], vec![0.0]).unwrap());
+        m.torque("a", drive);
+        let crossing = |level: f64, after: Option<Edge>| Edge::Crossing { node: "a".into(), level, after: after.map(Box::new) };
+        let up = crossing(20.0, None);
+        let later = Edge::Crossing { node: "b".into(), level: 25.0, after: Some(Box::new(up.clone())) };
+        let window = |name: &str, start: Edge, end: Edge| WindowSpec { name: name.into(), start, end, after: None };
+        let spec = MetricSpec {
+            windows: vec![window("moving", crossing(0.5, None), up.clone()), window("up", up, Edge::Time(0.3)), window("later", later, Edge::End { before: 0.0 })],
+            signals: [(Quantity::Speed, "b"), (Quantity::Accel, "a"), (Quantity::DamperAngle, "d"), (Quantity::DamperTorque, "d")].map(|(quantity, e)| Signal { quantity, element: e.into() }).to_vec(),
+        };
+        let case = Case { model: m, options: Options { t_end: 0.4, sample_rate: Some(1000.0), ..Default::default() }, metrics: spec.clone() };
+        let out = run_case(&case, true).unwrap();
+        let tr = out.trajectory.unwrap();
+        let rec = Record { t: &tr.t, node_names: &tr.node_names, speed: &tr.speed, accel: &tr.accel, damper_names: &tr.damper_names, damper_angle: &tr.damper_angle, damper_torque: &tr.damper_torque };
+        assert_eq!(evaluate(&rec, &spec).unwrap(), out.windows);
+        // each start found in the run, after samples held for it
+        let [moving, up, later] = [0, 1, 2].map(|i| &out.windows[i]);
+        assert!(moving.t0 > 0.0 && moving.t1 == up.t0 && later.t0 > up.t0, "{:?}", out.windows);
+        assert!(moving.count > 10 && up.count > 10 && later.count > 10, "{:?}", out.windows);
     }
 }
