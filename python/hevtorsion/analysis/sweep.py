@@ -110,27 +110,37 @@ def batch(cases: Sequence, metrics: Sequence[str] | None = None, threads: int | 
 def _batch(cases: Sequence, names: Sequence[str], threads: int | None, keep_trajectories: bool = False) -> list[CaseResult]:
     """`batch` with the signal names as they are: a signal naming an element that a case's
     model lacks fails that case alone, in the core."""
+    out = []
+    for c, r in zip(cases, _outcomes(cases, names, threads, keep_trajectories)):
+        if isinstance(c, ModelError):
+            out.append(CaseResult({}, {}, _error(c, r), exception=c))
+        elif r["error"] is not None:
+            out.append(CaseResult({}, {}, _error(c, r), exception=r["exception"]))
+        else:
+            out.append(CaseResult(_metrics.from_core(r, names), {k: float(v) for k, v in r["stats"].items()}, "",
+                                  None if r["trajectory"] is None else Result(r["trajectory"])))
+    return out
+
+
+def _outcomes(cases: Sequence, names: Sequence[str], threads: int | None, keep_trajectories: bool = False) -> list:
+    """The core's outcome dict of each case (`_core.simulate_batch`), None for a case that is
+    an `ht.ModelError`."""
     if threads is not None:
         _check.count("threads", threads, minimum=1)
     runnable = [c for c in cases if not isinstance(c, ModelError)]
     dicts = [_case_dicts(c) for c in runnable]
     signals = _metrics.core_signals(names)
-    raw = _core.simulate_batch([d[0] for d in dicts], [d[1] for d in dicts],
-                               [{"windows": d[2], "signals": signals} for d in dicts],
-                               threads, keep_trajectories)
-    done = iter(raw)
-    out = []
-    for c in cases:
-        if isinstance(c, ModelError):
-            out.append(CaseResult({}, {}, f"ModelError: {c}", exception=c))
-            continue
-        r = next(done)
-        if r["error"] is not None:
-            out.append(CaseResult({}, {}, f"{r['error_kind']}: {r['error']}", exception=r["exception"]))
-        else:
-            out.append(CaseResult(_metrics.from_core(r, names), {k: float(v) for k, v in r["stats"].items()}, "",
-                                  None if r["trajectory"] is None else Result(r["trajectory"])))
-    return out
+    done = iter(_core.simulate_batch([d[0] for d in dicts], [d[1] for d in dicts],
+                                     [{"windows": d[2], "signals": signals} for d in dicts],
+                                     threads, keep_trajectories))
+    return [None if isinstance(c, ModelError) else next(done) for c in cases]
+
+
+def _error(case, outcome) -> str:
+    """The `error` column of a case: empty, or the kind and message of what stopped it."""
+    if isinstance(case, ModelError):
+        return f"ModelError: {case}"
+    return "" if outcome["error"] is None else f"{outcome['error_kind']}: {outcome['error']}"
 
 
 def cases(grid: Mapping[str, Sequence]) -> list[dict]:
@@ -212,18 +222,48 @@ def run_chunk(make_scenario: Callable, chunk: list[dict], metrics: Sequence[str]
         built = build_chunk(make_scenario, chunk)
     # metrics are settled and checked against the first case before the sweep runs; a later
     # case whose model lacks one of their elements is a failed row, not the end of the sweep
-    results = batch(built, None, threads) if metrics is None else _batch(built, list(metrics), threads)
+    if metrics is None:
+        metrics = checked_metrics(built, None) or []
+    names = list(metrics)
+    outcomes = _outcomes(built, names, threads)
     columns: dict[str, object] = {}
     for key, t in types.items():
         columns[key] = pa.array(np.asarray([c[key] for c in chunk]).astype(t))
-    flat = [r.metrics for r in results]                  # the records written as columns
-    names = list(dict.fromkeys(k for f in flat for k in f))
-    for name in names:
-        columns[name] = pa.array([f.get(name, np.nan) for f in flat], pa.float64())
+    columns.update(_metric_columns(outcomes, names))
     for s in SOLVER_STATS:
-        columns[f"stats.{s}"] = pa.array([r.stats.get(s, np.nan) for r in results], pa.float64())
-    columns["error"] = pa.array([r.error for r in results], pa.string())
+        columns[f"stats.{s}"] = pa.array([np.nan if r is None or r["error"] is not None else float(r["stats"][s])
+                                          for r in outcomes], pa.float64())
+    columns["error"] = pa.array([_error(c, r) for c, r in zip(built, outcomes)], pa.string())
     return pa.table(columns)
+
+
+def _metric_columns(outcomes: list, names: Sequence[str]) -> dict[str, pa.Array]:
+    """The metric columns of a chunk, as `ht.metrics.flatten` names them, straight from the
+    core's arrays: for each window "W.t0", "W.t1", "W.n", then "W.<signal>.<stat>" for each
+    signal and each of `STATS`; the columns in the order the cases first name them, NaN where
+    a case failed or lacks the window."""
+    layouts: dict[tuple, list[str]] = {}           # window names -> the column names of a row
+    rows = []
+    for r in outcomes:
+        if r is None or r["error"] is not None:
+            rows.append(None)
+            continue
+        windows = tuple(str(w) for w in r["windows"])
+        if windows not in layouts:
+            layouts[windows] = [c for w in windows for c in
+                                (f"{w}.t0", f"{w}.t1", f"{w}.n", *(f"{w}.{s}.{st}" for s in names for st in STATS))]
+        k = len(windows)
+        row = np.empty((k, 3 + 5 * len(names)))
+        row[:, 0], row[:, 1], row[:, 2] = r["t0"], r["t1"], r["count"]
+        row[:, 3:] = np.reshape(r["summary"], (k, -1))
+        rows.append((layouts[windows], row.ravel()))
+    order = list(dict.fromkeys(c for cols, _ in filter(None, rows) for c in cols))
+    index = {c: i for i, c in enumerate(order)}
+    table = np.full((len(order), len(rows)), np.nan)
+    for i, entry in enumerate(rows):
+        if entry is not None:
+            table[[index[c] for c in entry[0]], i] = entry[1]
+    return {c: pa.array(table[i]) for i, c in enumerate(order)}
 
 
 class SweepResult:
