@@ -14,6 +14,7 @@ solver statistics `stats.<name>`; and `error`, empty unless the case failed (its
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import inspect
 import itertools
@@ -256,14 +257,17 @@ def _metric_columns(outcomes: list, names: Sequence[str]) -> dict[str, pa.Array]
         row = np.empty((k, 3 + 5 * len(names)))
         row[:, 0], row[:, 1], row[:, 2] = r["t0"], r["t1"], r["count"]
         row[:, 3:] = np.reshape(r["summary"], (k, -1))
-        rows.append((layouts[windows], row.ravel()))
-    order = list(dict.fromkeys(c for cols, _ in filter(None, rows) for c in cols))
+        rows.append((windows, row.ravel()))
+    order = list(dict.fromkeys(c for cols in layouts.values() for c in cols))
     index = {c: i for i, c in enumerate(order)}
+    positions = {windows: [index[c] for c in cols] for windows, cols in layouts.items()}
     table = np.full((len(order), len(rows)), np.nan)
     for i, entry in enumerate(rows):
         if entry is not None:
-            table[[index[c] for c in entry[0]], i] = entry[1]
-    return {c: pa.array(table[i]) for i, c in enumerate(order)}
+            table[positions[entry[0]], i] = entry[1]
+    # one array for the chunk, each column a slice of it
+    flat = pa.array(table.ravel())
+    return {c: flat.slice(i * len(rows), len(rows)) for i, c in enumerate(order)}
 
 
 class SweepResult:
@@ -414,7 +418,9 @@ def sweep(make_scenario: Callable, grid: Mapping[str, Sequence], metrics: Sequen
     rows = {} if table is None else {k: i for i, k in enumerate(
         _keys({c: table.column(c).to_pylist() for c in types}, types))}
     order = [rows[k] for k in keys]
-    return SweepResult(_structured(table.take(order), types), list(types), ran=len(todo))
+    if order != list(range(len(order))):
+        table = table.take(order)
+    return SweepResult(_structured(table, types), list(types), ran=len(todo))
 
 
 #: why a LocalCluster cannot start from a script without a main guard
@@ -483,8 +489,8 @@ class GridScenario:
             self._target(key)
 
     def _target(self, key: str) -> str:
-        in_damper = key in inspect.signature(dampers.PRESETS[self.damper]).parameters
-        in_scenario = key in inspect.signature(scenarios.KINDS[self.kind]).parameters and key != "damper"
+        in_damper = key in _parameters(dampers.PRESETS[self.damper])
+        in_scenario = key in _parameters(scenarios.KINDS[self.kind]) and key != "damper"
         if in_damper == in_scenario:
             raise ModelError(f"unknown key {key!r}: not a parameter of dampers.{self.damper} nor of scenarios.{self.kind}"
                              if not in_damper else f"key {key!r} is a parameter of both dampers.{self.damper} "
@@ -496,6 +502,13 @@ class GridScenario:
         damper_args = {k: v for k, v in args.items() if self._target(k) == "damper"}
         scenario_args = {k: v for k, v in args.items() if self._target(k) == "scenario"}
         return scenarios.KINDS[self.kind](dampers.PRESETS[self.damper](**damper_args), **scenario_args)
+
+
+@functools.lru_cache(maxsize=None)
+def _parameters(function: Callable) -> frozenset[str]:
+    """The names of a function's parameters, read once per function (`GridScenario` asks at
+    every case)."""
+    return frozenset(inspect.signature(function).parameters)
 
 
 _GRID_KEYS = {"scenario", "damper", "fixed", "grid", "metrics", "chunk_size"}

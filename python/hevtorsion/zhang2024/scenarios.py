@@ -20,6 +20,7 @@ and at the engine in each window.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -64,13 +65,24 @@ def _motors(params: ECVTParams, target_t, target, kp, ki, carrier_ff_t, carrier_
 
 
 def _check_motor_speeds(params: ECVTParams, carrier_speeds, ring_speed, what: str):
-    lever = Lever(params.i01, params.i02)
+    over = _motor_overspeed(params.i01, params.i02, tuple(carrier_speeds), ring_speed)
+    if over is not None:
+        sun, speed = over
+        raise ModelError(f"scenario: {what} puts {sun} at {speed * 30 / math.pi:.0f} r/min, beyond the "
+                         f"motors' {MOTOR_MAX_SPEED * 30 / math.pi:.0f} r/min")
+
+
+@functools.lru_cache(maxsize=64)
+def _motor_overspeed(i01, i02, carrier_speeds: tuple, ring_speed) -> tuple[str, float] | None:
+    """The first sun beyond the motors' speed limit and its speed, at these carrier speeds
+    and ring speed; computed once for the cases of a sweep that share them."""
+    lever = Lever(i01, i02)
     for wc in carrier_speeds:
         sp = lever.speeds(carrier=wc, ring=ring_speed)
         for sun in ("s1", "s2"):
             if abs(getattr(sp, sun)) > MOTOR_MAX_SPEED:
-                raise ModelError(f"scenario: {what} puts {sun} at {getattr(sp, sun) * 30 / math.pi:.0f} r/min, beyond the "
-                                 f"motors' {MOTOR_MAX_SPEED * 30 / math.pi:.0f} r/min")
+                return sun, getattr(sp, sun)
+    return None
 
 
 #: Named start strategies (docs/parameters.md §9): each a set of `engine_start` arguments.
@@ -89,7 +101,30 @@ def _carrier_motors(params: ECVTParams, engine: Engine, *, start: float, duratio
                     angle0: float, ring_demand: float, kp: float, ki: float, enable_t, enable):
     """The two machines sharing one carrier loop (rust/sources/motor.rs, CarrierLoop), and the guard:
     the feed-forward along the whole profile must be within both machines' limits with the
-    ring held at its demand."""
+    ring held at its demand. Built once for the cases of a sweep that share every value they
+    depend on (the machines are immutable); `repr` keys them, so that values which compare
+    equal but differ (0.0 and -0.0) do not share."""
+    values = (params.i01, params.i02, params.engine_inertia, params.carrier_inertia, params.s1_inertia,
+              params.s2_inertia, params.motor_max_torque, params.motor_max_power, engine.friction_const,
+              engine.friction_smoothing_speed, engine.friction_viscous, start, duration, speed, angle0,
+              ring_demand, kp, ki, tuple(enable_t), tuple(enable))
+    key = repr(values)
+    motors = _CARRIER_LOOPS.get(key)
+    if motors is None:
+        motors = _build_carrier_motors(params, engine, start=start, duration=duration, speed=speed, angle0=angle0,
+                                       ring_demand=ring_demand, kp=kp, ki=ki, enable_t=enable_t, enable=enable)
+        if len(_CARRIER_LOOPS) >= 64:
+            _CARRIER_LOOPS.clear()
+        _CARRIER_LOOPS[key] = motors
+    return motors
+
+
+#: the carrier loops built so far, by the repr of every value they depend on
+_CARRIER_LOOPS: dict[str, tuple] = {}
+
+
+def _build_carrier_motors(params: ECVTParams, engine: Engine, *, start: float, duration: float, speed: float,
+                          angle0: float, ring_demand: float, kp: float, ki: float, enable_t, enable):
     suns = (("s1", params.i01, params.s1_inertia), ("s2", params.i02, params.s2_inertia))
     inertia = params.engine_inertia + params.carrier_inertia + sum(j * (1 - i0) ** 2 for _, i0, j in suns)
     ring_coupling = sum(j * (1 - i0) * i0 for _, i0, j in suns)
@@ -117,7 +152,7 @@ def _carrier_motors(params: ECVTParams, engine: Engine, *, start: float, duratio
                                  integral_limit=INTEGRAL_LIMIT, enable_t=enable_t, enable=enable)
         motors.append((node, Motor(max_torque=params.motor_max_torque, max_power=params.motor_max_power,
                                    control=control)))
-    return motors
+    return tuple(motors)
 
 
 #: Fraction of the motored compression removed during the crank (docs/parameters.md §9):
