@@ -97,28 +97,39 @@ pub struct WindowMetrics {
     pub signals: Vec<Summary>,
 }
 
-/// Welford's running mean and sum of squared deviations, with the extremes.
-#[derive(Debug, Clone, Copy)]
+/// Welford's running means and sums of squared deviations, with the extremes, of a window's
+/// signals: one array per statistic, so that one sample updates all signals in one pass the
+/// compiler vectorizes (each signal's arithmetic as it would be alone).
+#[derive(Debug, Clone)]
 struct Running {
-    mean: f64,
-    m2: f64,
-    min: f64,
-    max: f64,
+    mean: Vec<f64>,
+    m2: Vec<f64>,
+    min: Vec<f64>,
+    max: Vec<f64>,
 }
 
 impl Running {
-    const EMPTY: Running = Running { mean: 0.0, m2: 0.0, min: f64::INFINITY, max: f64::NEG_INFINITY };
-
-    fn push(&mut self, n: usize, x: f64) {
-        let delta = x - self.mean;
-        self.mean += delta / n as f64;
-        self.m2 += delta * (x - self.mean);
-        self.min = self.min.min(x);
-        self.max = self.max.max(x);
+    fn new(signals: usize) -> Self {
+        Running { mean: vec![0.0; signals], m2: vec![0.0; signals], min: vec![f64::INFINITY; signals], max: vec![f64::NEG_INFINITY; signals] }
     }
 
-    fn summary(&self, n: usize) -> Summary {
-        Summary { mean: self.mean, min: self.min, max: self.max, pp: self.max - self.min, rms: (self.m2 / n as f64).sqrt() }
+    /// Take the `n`-th sample of every signal, `x`.
+    fn push(&mut self, n: usize, x: &[f64]) {
+        let n = n as f64;
+        let stats = self.mean.iter_mut().zip(&mut self.m2).zip(&mut self.min).zip(&mut self.max);
+        for ((((mean, m2), min), max), &x) in stats.zip(x) {
+            let delta = x - *mean;
+            *mean += delta / n;
+            *m2 += delta * (x - *mean);
+            *min = min.min(x);
+            *max = max.max(x);
+        }
+    }
+
+    /// The summary of signal `k` over `n` samples.
+    fn summary(&self, k: usize, n: usize) -> Summary {
+        let (min, max) = (self.min[k], self.max[k]);
+        Summary { mean: self.mean[k], min, max, pp: max - min, rms: (self.m2[k] / n as f64).sqrt() }
     }
 }
 
@@ -161,7 +172,7 @@ struct Window {
     after: Option<usize>,
     open: bool,
     count: usize,
-    running: Vec<Running>,
+    running: Running,
 }
 
 /// The windows' edges and running summaries, fed one output sample at a time: by the
@@ -317,7 +328,7 @@ impl Tracker {
                 Some(a) => Some(acc.add_edge(node_names, &element, "after", a, t_last)?),
                 None => None,
             };
-            acc.windows.push(Window { start, end, after, open: false, count: 0, running: vec![Running::EMPTY; spec.signals.len()] });
+            acc.windows.push(Window { start, end, after, open: false, count: 0, running: Running::new(spec.signals.len()) });
         }
         Ok(acc)
     }
@@ -380,11 +391,9 @@ impl Tracker {
             for i in first..=newest {
                 let p = &self.history[i];
                 if p.t >= t0 && p.t <= end {
-                    debug_assert!(p.filled && p.values.len() == w.running.len(), "a sample a window takes has its signal values (take)");
+                    debug_assert!(p.filled && p.values.len() == w.running.mean.len(), "a sample a window takes has its signal values (take)");
                     w.count += 1;
-                    for (r, &x) in w.running.iter_mut().zip(&p.values) {
-                        r.push(w.count, x);
-                    }
+                    w.running.push(w.count, &p.values);
                 }
             }
         }
@@ -420,7 +429,7 @@ impl Tracker {
                     reason: "holds no output sample".into(),
                 });
             }
-            out.push(WindowMetrics { name: spec.name.clone(), t0: bounds[0], t1: bounds[1], count: w.count, signals: w.running.iter().map(|r| r.summary(w.count)).collect() });
+            out.push(WindowMetrics { name: spec.name.clone(), t0: bounds[0], t1: bounds[1], count: w.count, signals: (0..self.spec.signals.len()).map(|k| w.running.summary(k, w.count)).collect() });
         }
         Ok(out)
     }
@@ -764,12 +773,12 @@ mod tests {
 
     #[test]
     fn welford_summary_of_a_known_sequence() {
-        let mut r = Running::EMPTY;
+        let mut r = Running::new(1);
         let x = [2.0, 4.0, 4.0, 4.0, 5.0, 5.0, 7.0, 9.0];
         for (n, &v) in x.iter().enumerate() {
-            r.push(n + 1, v);
+            r.push(n + 1, &[v]);
         }
-        let s = r.summary(x.len());
+        let s = r.summary(0, x.len());
         assert_eq!((s.mean, s.min, s.max, s.pp, s.rms), (5.0, 2.0, 9.0, 7.0, 2.0));
     }
 
