@@ -98,8 +98,8 @@ pub struct WindowMetrics {
 }
 
 /// Welford's running means and sums of squared deviations, with the extremes, of a window's
-/// signals: one array per statistic, so that one sample updates all signals in one pass the
-/// compiler vectorizes (each signal's arithmetic as it would be alone).
+/// signals: one array per statistic, so that one sample updates all signals in one loop over
+/// plain arrays (each signal's arithmetic as it would be alone).
 #[derive(Debug, Clone)]
 struct Running {
     mean: Vec<f64>,
@@ -207,7 +207,8 @@ struct Held {
     t: f64,
     y: DVector<f64>,
     /// The mode of the held sample and its maps, copied only when it differs from the one held
-    /// before (a mode changes at events, not from sample to sample).
+    /// before (a mode changes at events, not from sample to sample; its maps are a function of
+    /// it, `System::mode_ops`).
     mode: Option<(Mode, ModeOps)>,
 }
 
