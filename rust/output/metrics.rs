@@ -216,7 +216,7 @@ impl Held {
     fn hold(&mut self, s: &Sample<'_>) {
         self.t = s.t;
         self.y.copy_from(s.y);
-        if self.mode.as_ref().map_or(true, |(m, _)| m != s.mode) {
+        if self.mode.as_ref().is_none_or(|(m, _)| m != s.mode) {
             self.mode = Some((s.mode.clone(), s.ops.clone()));
         }
     }
