@@ -14,6 +14,7 @@ solver statistics `stats.<name>`; and `error`, empty unless the case failed (its
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import inspect
 import itertools
@@ -110,27 +111,37 @@ def batch(cases: Sequence, metrics: Sequence[str] | None = None, threads: int | 
 def _batch(cases: Sequence, names: Sequence[str], threads: int | None, keep_trajectories: bool = False) -> list[CaseResult]:
     """`batch` with the signal names as they are: a signal naming an element that a case's
     model lacks fails that case alone, in the core."""
+    out = []
+    for c, r in zip(cases, _outcomes(cases, names, threads, keep_trajectories)):
+        if isinstance(c, ModelError):
+            out.append(CaseResult({}, {}, _error(c, r), exception=c))
+        elif r["error"] is not None:
+            out.append(CaseResult({}, {}, _error(c, r), exception=r["exception"]))
+        else:
+            out.append(CaseResult(_metrics.from_core(r, names), {k: float(v) for k, v in r["stats"].items()}, "",
+                                  None if r["trajectory"] is None else Result(r["trajectory"])))
+    return out
+
+
+def _outcomes(cases: Sequence, names: Sequence[str], threads: int | None, keep_trajectories: bool = False) -> list:
+    """The core's outcome dict of each case (`_core.simulate_batch`), None for a case that is
+    an `ht.ModelError`."""
     if threads is not None:
         _check.count("threads", threads, minimum=1)
     runnable = [c for c in cases if not isinstance(c, ModelError)]
     dicts = [_case_dicts(c) for c in runnable]
     signals = _metrics.core_signals(names)
-    raw = _core.simulate_batch([d[0] for d in dicts], [d[1] for d in dicts],
-                               [{"windows": d[2], "signals": signals} for d in dicts],
-                               threads, keep_trajectories)
-    done = iter(raw)
-    out = []
-    for c in cases:
-        if isinstance(c, ModelError):
-            out.append(CaseResult({}, {}, f"ModelError: {c}", exception=c))
-            continue
-        r = next(done)
-        if r["error"] is not None:
-            out.append(CaseResult({}, {}, f"{r['error_kind']}: {r['error']}", exception=r["exception"]))
-        else:
-            out.append(CaseResult(_metrics.from_core(r, names), {k: float(v) for k, v in r["stats"].items()}, "",
-                                  None if r["trajectory"] is None else Result(r["trajectory"])))
-    return out
+    done = iter(_core.simulate_batch([d[0] for d in dicts], [d[1] for d in dicts],
+                                     [{"windows": d[2], "signals": signals} for d in dicts],
+                                     threads, keep_trajectories))
+    return [None if isinstance(c, ModelError) else next(done) for c in cases]
+
+
+def _error(case, outcome) -> str:
+    """The `error` column of a case: empty, or the kind and message of what stopped it."""
+    if isinstance(case, ModelError):
+        return f"ModelError: {case}"
+    return "" if outcome["error"] is None else f"{outcome['error_kind']}: {outcome['error']}"
 
 
 def cases(grid: Mapping[str, Sequence]) -> list[dict]:
@@ -212,18 +223,51 @@ def run_chunk(make_scenario: Callable, chunk: list[dict], metrics: Sequence[str]
         built = build_chunk(make_scenario, chunk)
     # metrics are settled and checked against the first case before the sweep runs; a later
     # case whose model lacks one of their elements is a failed row, not the end of the sweep
-    results = batch(built, None, threads) if metrics is None else _batch(built, list(metrics), threads)
+    if metrics is None:
+        metrics = checked_metrics(built, None) or []
+    names = list(metrics)
+    outcomes = _outcomes(built, names, threads)
     columns: dict[str, object] = {}
     for key, t in types.items():
         columns[key] = pa.array(np.asarray([c[key] for c in chunk]).astype(t))
-    flat = [r.metrics for r in results]                  # the records written as columns
-    names = list(dict.fromkeys(k for f in flat for k in f))
-    for name in names:
-        columns[name] = pa.array([f.get(name, np.nan) for f in flat], pa.float64())
+    columns.update(_metric_columns(outcomes, names))
     for s in SOLVER_STATS:
-        columns[f"stats.{s}"] = pa.array([r.stats.get(s, np.nan) for r in results], pa.float64())
-    columns["error"] = pa.array([r.error for r in results], pa.string())
+        columns[f"stats.{s}"] = pa.array([np.nan if r is None or r["error"] is not None else float(r["stats"][s])
+                                          for r in outcomes], pa.float64())
+    columns["error"] = pa.array([_error(c, r) for c, r in zip(built, outcomes)], pa.string())
     return pa.table(columns)
+
+
+def _metric_columns(outcomes: list, names: Sequence[str]) -> dict[str, pa.Array]:
+    """The metric columns of a chunk, as `ht.metrics.flatten` names them, straight from the
+    core's arrays: for each window "W.t0", "W.t1", "W.n", then "W.<signal>.<stat>" for each
+    signal and each of `STATS`; the columns in the order the cases first name them, NaN where
+    a case failed or lacks the window."""
+    layouts: dict[tuple, list[str]] = {}           # window names -> the column names of a row
+    rows = []
+    for r in outcomes:
+        if r is None or r["error"] is not None:
+            rows.append(None)
+            continue
+        windows = tuple(str(w) for w in r["windows"])
+        if windows not in layouts:
+            layouts[windows] = [c for w in windows for c in
+                                (f"{w}.t0", f"{w}.t1", f"{w}.n", *(f"{w}.{s}.{st}" for s in names for st in STATS))]
+        k = len(windows)
+        row = np.empty((k, 3 + 5 * len(names)))
+        row[:, 0], row[:, 1], row[:, 2] = r["t0"], r["t1"], r["count"]
+        row[:, 3:] = np.reshape(r["summary"], (k, -1))
+        rows.append((windows, row.ravel()))
+    order = list(dict.fromkeys(c for cols in layouts.values() for c in cols))
+    index = {c: i for i, c in enumerate(order)}
+    positions = {windows: [index[c] for c in cols] for windows, cols in layouts.items()}
+    table = np.full((len(order), len(rows)), np.nan)
+    for i, entry in enumerate(rows):
+        if entry is not None:
+            table[positions[entry[0]], i] = entry[1]
+    # one array for the chunk, each column a slice of it
+    flat = pa.array(table.ravel())
+    return {c: flat.slice(i * len(rows), len(rows)) for i, c in enumerate(order)}
 
 
 class SweepResult:
@@ -374,7 +418,9 @@ def sweep(make_scenario: Callable, grid: Mapping[str, Sequence], metrics: Sequen
     rows = {} if table is None else {k: i for i, k in enumerate(
         _keys({c: table.column(c).to_pylist() for c in types}, types))}
     order = [rows[k] for k in keys]
-    return SweepResult(_structured(table.take(order), types), list(types), ran=len(todo))
+    if order != list(range(len(order))):
+        table = table.take(order)
+    return SweepResult(_structured(table, types), list(types), ran=len(todo))
 
 
 #: why a LocalCluster cannot start from a script without a main guard
@@ -443,8 +489,8 @@ class GridScenario:
             self._target(key)
 
     def _target(self, key: str) -> str:
-        in_damper = key in inspect.signature(dampers.PRESETS[self.damper]).parameters
-        in_scenario = key in inspect.signature(scenarios.KINDS[self.kind]).parameters and key != "damper"
+        in_damper = key in _parameters(dampers.PRESETS[self.damper])
+        in_scenario = key in _parameters(scenarios.KINDS[self.kind]) and key != "damper"
         if in_damper == in_scenario:
             raise ModelError(f"unknown key {key!r}: not a parameter of dampers.{self.damper} nor of scenarios.{self.kind}"
                              if not in_damper else f"key {key!r} is a parameter of both dampers.{self.damper} "
@@ -456,6 +502,13 @@ class GridScenario:
         damper_args = {k: v for k, v in args.items() if self._target(k) == "damper"}
         scenario_args = {k: v for k, v in args.items() if self._target(k) == "scenario"}
         return scenarios.KINDS[self.kind](dampers.PRESETS[self.damper](**damper_args), **scenario_args)
+
+
+@functools.lru_cache(maxsize=None)
+def _parameters(function: Callable) -> frozenset[str]:
+    """The names of a function's parameters, read once per function (`GridScenario` asks at
+    every case)."""
+    return frozenset(inspect.signature(function).parameters)
 
 
 _GRID_KEYS = {"scenario", "damper", "fixed", "grid", "metrics", "chunk_size"}
