@@ -1,8 +1,8 @@
 """The speed targets of docs/performance.md, measured side by side in one run:
 
 - the engine start (`ht.scenarios.engine_start`, conventional damper, four-stroke engine) per
-  simulated second: with its full 10 kHz trajectory (`Scenario.run()`), with the node speeds
-  only (`Scenario.run(outputs=("speed",))`), and metrics only, as one case of `ht.sweep` on one
+  simulated second: with its full 10 kHz trajectory (`Scenario.run()`, every output group but
+  the energy ledger), with the ledger too (`outputs=ht.OUTPUTS`), with the node speeds only (`Scenario.run(outputs=("speed",))`), and metrics only, as one case of `ht.sweep` on one
   thread and as a tenth of a one-thread sweep of 10 cases of hysteresis 6.5 … 7.5 N m (what a
   case costs inside a sweep, the sweep's own setup shared);
 - the Python call overhead of `simulate` (one inertia, and the damper case of
@@ -73,6 +73,7 @@ def main() -> None:
     start = scenarios.engine_start(dampers.conventional(hysteresis=7.0))
     start.run()
     traj = median_time(start.run, args.repeats)[0]
+    every = median_time(lambda: start.run(outputs=ht.OUTPUTS), args.repeats)[0]
     speeds = median_time(lambda: start.run(outputs=("speed",)), args.repeats)[0]
     make = GridScenario("engine_start", "conventional")
     one = median_time(lambda: ht.sweep(make, {"hysteresis": [7.0]}, threads=1, progress=False), args.repeats)[0]
@@ -80,7 +81,8 @@ def main() -> None:
     ten = median_time(lambda: ht.sweep(make, near, threads=1, progress=False), args.repeats)[0] / 10
     per_second = lambda wall: f"{wall / start.t_end * 1e3:.1f} ms"  # noqa: E731
     print(f"engine start ({start.t_end:g} s), per simulated second (median of {args.repeats}): "
-          f"{per_second(traj)} with the full 10 kHz trajectory, {per_second(speeds)} with the speeds only, "
+          f"{per_second(traj)} with the full 10 kHz trajectory, {per_second(every)} with the energy ledger too, "
+          f"{per_second(speeds)} with the speeds only, "
           f"{per_second(one)} metrics only (one case of a sweep), {per_second(ten)} metrics only "
           f"(a tenth of a one-thread sweep of 10 cases)")
     for case, model in (("one inertia", None), ("the damper case", damper_case())):

@@ -670,22 +670,32 @@ impl System {
     /// that long (the right-hand side's source rates read them).
     #[allow(clippy::too_many_arguments)]
     fn forces_kept(&self, t: f64, y: &DVector<f64>, mode: &Mode, f: &mut DVector<f64>, work: &mut DVector<f64>, source_torque: &mut [f64], states: &mut [NodeState]) {
-        let n = self.n();
+        at_constant_size!(self.n(), |n| self.forces_at_size(n, t, y, mode, f, work, source_torque, states))
+    }
+
+    /// `forces_kept` with the coordinates' count `n` a constant where `at_constant_size!` makes
+    /// it one, so that the dense loops over the dampers', couplings' and sources' rows unroll
+    /// (the arithmetic, and its order, are the same at every size).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn forces_at_size(&self, n: usize, t: f64, y: &DVector<f64>, mode: &Mode, f: &mut DVector<f64>, work: &mut DVector<f64>, source_torque: &mut [f64], states: &mut [NodeState]) {
         let (p, v) = (&y.as_slice()[..n], &y.as_slice()[n..2 * n]);
-        let f = f.as_mut_slice();
-        self.shaft_terms.mul(p, v, f, work.as_mut_slice());
-        for (fi, &wi) in f.iter_mut().zip(work.as_slice()) {
+        let f = &mut f.as_mut_slice()[..n];
+        let work = &mut work.as_mut_slice()[..n];
+        self.shaft_terms.mul(p, v, f, work);
+        for (fi, &wi) in f.iter_mut().zip(work.iter()) {
             *fi = -*fi - wi;
         }
         for (d, part) in self.dampers.iter().enumerate() {
-            let theta = dot(part.g.as_slice(), p);
-            let rate = dot(part.g.as_slice(), v);
+            let g = &part.g.as_slice()[..n];
+            let theta = dot(g, p);
+            let rate = dot(g, v);
             let seg = &part.law.segments[mode.segment[d]];
-            axpy(-(seg.spring_torque(theta) + part.law.viscous * rate), part.g.as_slice(), f);
+            axpy(-(seg.spring_torque(theta) + part.law.viscous * rate), g, f);
         }
         for (j, c) in self.couplings.iter().enumerate() {
             if mode.slip[j] != Slip::Stuck {
-                axpy(self.sliding_torque(mode, j, t), c.g.as_slice(), f);
+                axpy(self.sliding_torque(mode, j, t), &c.g.as_slice()[..n], f);
             }
         }
         let (keep, keep_states) = (source_torque.len() == self.sources.len(), states.len() == self.sources.len());
@@ -699,7 +709,7 @@ impl System {
             if keep {
                 source_torque[i] = tau;
             }
-            axpy(tau, s.row.as_slice(), f);
+            axpy(tau, &s.row.as_slice()[..n], f);
         }
     }
 
