@@ -110,6 +110,17 @@ def test_simulate_writes_the_result_of_an_in_process_run(tmp_path, capsys, text)
         [(e.t, e.element, e.before, e.after) for e in res.events]
 
 
+def test_simulate_records_the_groups_a_file_names(tmp_path, capsys):
+    text = MODEL.replace("sample_rate_Hz = 5000\n", 'sample_rate_Hz = 5000\noutputs = ["speed"]\n')
+    path = write(tmp_path, "speeds.toml", text)
+    out = tmp_path / "out"
+    assert cli.main(["simulate", str(path), "--out", str(out)]) == 0
+    summary = capsys.readouterr().out
+    assert "energy residual" not in summary and "wrote" in summary
+    npz = np.load(out / "result.npz")
+    assert list(npz.files) == ["t", "speed[engine]", "speed[gearbox]", "speed[cd.plate]"]   # the limiter's plate too
+
+
 def test_simulate_plot_and_default_folder(tmp_path, monkeypatch, capsys):
     pytest.importorskip("matplotlib")
     monkeypatch.chdir(tmp_path)

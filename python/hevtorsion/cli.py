@@ -48,7 +48,8 @@ def _simulate(args) -> int:
                          "[scenario] file")
     if args.plot:
         _matplotlib()
-    res = case.run(outputs=OUTPUTS)   # the file holds every column, the summary the ledger's residual
+    # every group unless the file names the ones to record (then the files hold those columns)
+    res = case.run(outputs=None if "outputs" in case.simulate else OUTPUTS)
     out = pathlib.Path(args.out or f"hevtorsion-{pathlib.Path(args.file).stem}")
     out.mkdir(parents=True, exist_ok=True)
     written = _write_result(res, out)
@@ -57,9 +58,10 @@ def _simulate(args) -> int:
         fig.savefig(out / "result.png", dpi=120)
         written.append(out / "result.png")
     s = res.stats
+    ledger = (f"; largest energy residual {np.max(np.abs(res.energy.residual)):.3g} J"
+              if "energy" in res.outputs else "")
     print(f"{args.file}: {len(res.t)} samples to t = {res.t[-1]:g} s, {s['steps']} steps, "
-          f"{s['events']} events, {s['wall_time']:.3g} s wall; largest energy residual "
-          f"{np.max(np.abs(res.energy.residual)):.3g} J")
+          f"{s['events']} events, {s['wall_time']:.3g} s wall{ledger}")
     print("wrote " + ", ".join(map(str, written)))
     return 0
 

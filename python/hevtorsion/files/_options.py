@@ -26,6 +26,10 @@ def read(t: Table, with_end: bool) -> dict:
     steps = t.integer("max_steps", None)
     if steps is not None:
         out["max_steps"] = _check.count(t.key("max_steps"), steps, minimum=1)
+    outputs = t.raw("outputs", None)
+    if outputs is not None:   # the output groups to record; the run checks their names
+        out["outputs"] = [_check.name(f"{t.key('outputs')}[{i}]", name)
+                          for i, name in enumerate(_check.sequence(t.key("outputs"), outputs))]
     t.done()
     return out
 

@@ -36,8 +36,8 @@ SIMULATE = tuple(p for p in inspect.signature(Model.simulate).parameters if p !=
 @dataclass(frozen=True, eq=False)
 class ModelFile:
     """A model and how to simulate it: `simulate` holds keyword arguments of `Model.simulate`
-    (t_end, sample_rate, rtol, atol, max_step, max_steps, initial). Two are equal when their
-    models have the same spec and their options are the same."""
+    (t_end, sample_rate, rtol, atol, max_step, max_steps, initial, outputs). Two are equal when
+    their models have the same spec and their options are the same."""
 
     model: Model
     simulate: Mapping
@@ -61,8 +61,12 @@ class ModelFile:
                 and self.simulate == other.simulate)
 
     def run(self, outputs: Sequence[str] | None = None) -> Result:
-        """The file's model simulated with its options; outputs as `Model.simulate` takes them."""
-        return self.model.simulate(**self.simulate, outputs=outputs)
+        """The file's model simulated with its options; `outputs`, when given, replaces the
+        file's own (as `Model.simulate` takes them)."""
+        options = dict(self.simulate)
+        if outputs is not None:
+            options["outputs"] = outputs
+        return self.model.simulate(**options)
 
 
 def _named(t: FileTable) -> dict:

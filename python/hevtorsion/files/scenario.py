@@ -23,7 +23,7 @@ from ._read import Table
 #: the scenario kinds a file may name
 KINDS = scenarios.KINDS
 #: the options of `Scenario.run` a file may set (the end time is the scenario's `t_end`)
-RUN_OPTIONS = ("sample_rate", "rtol", "atol", "max_step", "max_steps")
+RUN_OPTIONS = ("sample_rate", "rtol", "atol", "max_step", "max_steps", "outputs")
 
 
 def parameters(kind: str) -> dict[str, inspect.Parameter]:
@@ -65,8 +65,12 @@ class ScenarioFile:
         return KINDS[self.kind](self.damper, **self.arguments)
 
     def run(self, outputs: Sequence[str] | None = None) -> Result:
-        """The file's scenario run with its options; outputs as `Scenario.run` takes them."""
-        return self.build().run(**self.simulate, outputs=outputs)
+        """The file's scenario run with its options; `outputs`, when given, replaces the
+        file's own (as `Scenario.run` takes them)."""
+        options = dict(self.simulate)
+        if outputs is not None:
+            options["outputs"] = outputs
+        return self.build().run(**options)
 
 
 def read(t: Table, simulate: Table | None) -> ScenarioFile:
