@@ -123,7 +123,8 @@ def clamps(draw) -> ClampDesign:
 springs_or_clamps = st.one_of(disc_springs(), clamps())
 disc_spring_files = st.one_of(springs_or_clamps, st.lists(springs_or_clamps, min_size=1, max_size=3).map(tuple))
 
-RUN_OPTIONS = dict(sample_rate=POSITIVE, rtol=POSITIVE, atol=POSITIVE, max_step=POSITIVE, max_steps=INT64)
+RUN_OPTIONS = dict(sample_rate=POSITIVE, rtol=POSITIVE, atol=POSITIVE, max_step=POSITIVE, max_steps=INT64,
+                   outputs=st.lists(st.sampled_from(ht.OUTPUTS), unique=True))
 
 
 @st.composite
@@ -153,7 +154,7 @@ def model_files(draw) -> files.ModelFile:
             m.torque(draw(st.sampled_from(nodes)), source, sensor=draw(st.one_of(st.none(), st.sampled_from(nodes))))
         except ht.ModelError:
             pass
-    simulate = {"t_end": draw(POSITIVE), **draw(options(("sample_rate", "rtol", "atol", "max_step", "max_steps")))}
+    simulate = {"t_end": draw(POSITIVE), **draw(options(("sample_rate", "rtol", "atol", "max_step", "max_steps", "outputs")))}
     if draw(st.booleans()):
         simulate["initial"] = {n: (draw(FINITE), draw(FINITE))
                                for n in draw(st.lists(st.sampled_from(nodes), unique=True))}
