@@ -84,3 +84,30 @@ pub fn servo_rig(damper: Damper, j: f64, k: f64, t: Vec<f64>, angle: Vec<f64>) -
     m.torque("rig", Arc::new(Servo::new("servo", t, angle, k, 2.0 * (k * j).sqrt()).unwrap()));
     m
 }
+
+/// A small deterministic generator (xorshift) for the randomized unit tests, no dependency for it.
+#[cfg(test)]
+pub(crate) struct Xorshift(pub u64);
+
+#[cfg(test)]
+impl Xorshift {
+    pub(crate) fn next_u64(&mut self) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0
+    }
+
+    /// Uniform in [−1, 1).
+    pub(crate) fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+
+    pub(crate) fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() % n as u64) as usize
+    }
+
+    pub(crate) fn pick<T: Clone>(&mut self, from: &[T]) -> T {
+        from[self.below(from.len())].clone()
+    }
+}

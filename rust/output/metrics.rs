@@ -668,25 +668,7 @@ mod tests {
         assert_eq!((w[0].t0, w[0].count, w[0].signals[0].min), (1.0, 3, below));
     }
 
-    /// A small xorshift generator for the randomized tests (no dependency for it).
-    struct Rng(u64);
-
-    impl Rng {
-        fn next(&mut self) -> u64 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            self.0
-        }
-
-        fn below(&mut self, n: usize) -> usize {
-            (self.next() % n as u64) as usize
-        }
-
-        fn pick<T: Clone>(&mut self, from: &[T]) -> T {
-            from[self.below(from.len())].clone()
-        }
-    }
+    use crate::test_models::Xorshift as Rng;
 
     const LEVELS: [f64; 6] = [-1.0, 0.0, 0.5, 1.0, 2.0, 3.5];
 
@@ -726,7 +708,7 @@ mod tests {
                 speed[2 * k] = if rng.below(8) == 0 { rng.pick(&special) } else { a };
                 speed[2 * k + 1] = b;
             }
-            let angle: Vec<f64> = (0..n).map(|_| rng.next() as f64 / u64::MAX as f64 - 0.5).collect();
+            let angle: Vec<f64> = (0..n).map(|_| rng.next_u64() as f64 / u64::MAX as f64 - 0.5).collect();
             let windows = (0..1 + rng.below(3))
                 .map(|i| {
                     let after = if rng.below(3) == 0 { Some(random_edge(&mut rng, 1, n)) } else { None };

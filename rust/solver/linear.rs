@@ -182,21 +182,12 @@ fn lu_solve(lu: &[f64], m: usize, pivots: &[usize], x: &mut [f64]) {
 mod tests {
     use super::*;
 
-    /// A small deterministic generator (xorshift), uniform in [−1, 1).
-    struct Rand(u64);
-    impl Rand {
-        fn next(&mut self) -> f64 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-        }
-    }
+    use crate::test_models::Xorshift as Rand;
 
     /// A Jacobian of the mechanical structure: [0 I 0; Ap Av Az; Gp Gv Gz] with random blocks.
     fn structured(n: usize, nz: usize, rng: &mut Rand) -> DMatrix<f64> {
         let dim = 2 * n + nz;
-        let mut j = DMatrix::from_fn(dim, dim, |_, _| 10.0 * rng.next());
+        let mut j = DMatrix::from_fn(dim, dim, |_, _| 10.0 * rng.uniform());
         j.rows_mut(0, n).fill(0.0);
         for i in 0..n {
             j[(i, n + i)] = 1.0;
@@ -208,7 +199,7 @@ mod tests {
     fn against_dense(jac: &DMatrix<f64>, c: f64, newton: &mut NewtonMatrix, rng: &mut Rand) -> f64 {
         let dim = jac.nrows();
         newton.factor(jac, c);
-        let r = DVector::from_fn(dim, |_, _| rng.next());
+        let r = DVector::from_fn(dim, |_, _| rng.uniform());
         let exact = (DMatrix::identity(dim, dim) - c * jac).lu().solve(&r).unwrap();
         let mut x = r.clone();
         assert!(newton.solve_mut(&mut x));
@@ -224,7 +215,7 @@ mod tests {
             for _ in 0..20 {
                 let jac = structured(n, nz, &mut rng);
                 // c from small (I − cJ near I) to large (c²Ap dominating)
-                let c = 10f64.powf(-4.0 + 5.0 * (rng.next() + 1.0) / 2.0);
+                let c = 10f64.powf(-4.0 + 5.0 * (rng.uniform() + 1.0) / 2.0);
                 let err = against_dense(&jac, c, &mut newton, &mut rng);
                 assert!(newton.is_reduced());
                 assert!(err < 1e-12, "n = {n}, n_z = {nz}, c = {c:e}: relative difference {err:e}");
@@ -242,8 +233,8 @@ mod tests {
         stray[(1, 0)] = 1e-300;
         let mut scaled = structured(n, nz, &mut rng);
         scaled[(2, n + 2)] = 1.0 + f64::EPSILON;
-        let big = DMatrix::from_fn(13, 13, |_, _| rng.next());
-        for jac in [stray, scaled, DMatrix::from_fn(2 * n + nz, 2 * n + nz, |_, _| rng.next())] {
+        let big = DMatrix::from_fn(13, 13, |_, _| rng.uniform());
+        for jac in [stray, scaled, DMatrix::from_fn(2 * n + nz, 2 * n + nz, |_, _| rng.uniform())] {
             let err = against_dense(&jac, 0.3, &mut newton, &mut rng);
             assert!(!newton.is_reduced());
             assert!(err < 1e-12, "relative difference {err:e}");
