@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use crate::driveline::damper::{Damper, FrictionElement, Limiter, Spring};
 use crate::driveline::model::Model;
-use crate::sources::{Harmonic, Servo};
+use crate::sources::{Constant, Harmonic, Servo};
 
 /// Two-stage damper with a larger coast-side H in two windows, shaped as the paper's
 /// variable design (170/800 N·m/rad, stages to 0.12 and 0.38 rad, then a stop).
@@ -82,6 +82,22 @@ pub fn servo_rig(damper: Damper, j: f64, k: f64, t: Vec<f64>, angle: Vec<f64>) -
     let mut m = Model::new();
     m.inertia("rig", j).damper("d", "rig", "ground", damper);
     m.torque("rig", Arc::new(Servo::new("servo", t, angle, k, 2.0 * (k * j).sqrt()).unwrap()));
+    m
+}
+
+/// An engine "e" through a linear damper "d" onto the carrier "c" of a planetary set "pg"
+/// (sun "s", ring "r"), the ring geared to a wheel "w" on a half-shaft "hs" to ground, a
+/// brake "brake" that can hold the sun, and a constant 25 N·m on the engine: a gear, a
+/// planetary and a coupling whose stuck set changes the mode's accelerations and reactions.
+pub fn braked_planetary() -> Model {
+    let mut m = Model::new();
+    m.inertia("e", 0.2).inertia("s", 0.01).inertia("c", 0.05).inertia("r", 0.04).inertia("w", 1.5)
+        .damper("d", "e", "c", Damper::linear(800.0, 6.0))
+        .planetary("pg", "s", "c", "r", -2.6)
+        .gear("fd", "r", "w", 3.5)
+        .shaft("hs", "w", "ground", 2000.0, 1.0)
+        .clutch("brake", "s", "ground", 40.0, 30.0)
+        .torque("e", Arc::new(Constant(25.0)));
     m
 }
 

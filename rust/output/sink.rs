@@ -464,21 +464,9 @@ mod tests {
     /// the stuck set (and back), are those of the dense product accel·f bit for bit.
     #[test]
     fn sample_accelerations_follow_the_stuck_set_bit_for_bit() {
-        use std::sync::Arc;
-
-        use crate::driveline::damper::Damper;
-        use crate::driveline::model::Model;
         use crate::driveline::system::{Mode, Play, Slip};
-        use crate::sources::Constant;
 
-        let mut m = Model::new();
-        m.inertia("e", 0.2).inertia("s", 0.01).inertia("c", 0.05).inertia("r", 0.04).inertia("w", 1.5)
-            .damper("d", "e", "c", Damper::linear(800.0, 6.0))
-            .planetary("pg", "s", "c", "r", -2.6)
-            .gear("fd", "r", "w", 3.5)
-            .shaft("hs", "w", "ground", 2000.0, 1.0)
-            .clutch("brake", "s", "ground", 40.0, 30.0)
-            .torque("e", Arc::new(Constant(25.0)));
+        let m = crate::test_models::braked_planetary();
         let sys = m.compile().unwrap();
         let mut y = DVector::zeros(sys.dim());
         for i in 0..sys.n() {
