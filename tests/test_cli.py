@@ -14,42 +14,9 @@ import pytest
 import hevtorsion as ht
 from hevtorsion import cli, files
 from hevtorsion.disc_spring import paper_table3
+from texts import MODEL, SCENARIO
 
 EXAMPLES = pathlib.Path(__file__).resolve().parent.parent / "examples"
-
-SCENARIO = """
-[scenario]
-kind = "combined_drive"
-t_end = 0.2
-window = 0.1
-[scenario.damper]
-preset = "variable"
-[simulate]
-sample_rate_Hz = 2000
-"""
-
-MODEL = """
-[model]
-nodes = [{name = "engine", inertia_kgm2 = 0.2}, {name = "gearbox", inertia_kgm2 = 0.05}]
-[[model.dampers]]
-name = "cd"
-input = "engine"
-output = "gearbox"
-preset = "conventional"
-hysteresis_Nm = 10
-[[model.sources]]
-node = "engine"
-kind = "harmonic"
-mean = 50.0
-amplitudes = [80.0]
-omegas = [314.159]
-[simulate]
-t_end_s = 0.1
-sample_rate_Hz = 5000
-[initial]
-engine = {speed_rpm = 1500}
-gearbox = {speed_rpm = 1500}
-"""
 
 # two stages on the drive side, one and a stop on the coast side, H that changes on the coast side
 DAMPER = """

@@ -12,7 +12,7 @@ import hevtorsion as ht
 from hevtorsion import dampers, files, scenarios
 from hevtorsion.disc_spring import ClampDesign, paper_table3
 from hevtorsion.powertrain import ECVTParams
-from texts import hand_damper
+from texts import MODEL as TWO_INERTIAS, SCENARIO as COMBINED_DRIVE, hand_damper
 
 EXAMPLES = pathlib.Path(__file__).resolve().parents[3] / "examples"
 
@@ -105,51 +105,22 @@ def test_scenario_model_round_trips_through_a_model_file():
 
 
 def test_the_output_groups_of_a_file_are_recorded_and_round_trip(tmp_path):
-    text = (CLI_MODEL + 'outputs = ["speed", "dampers"]\n')
-    case = files.loads(text)
+    def with_outputs(groups: str) -> str:
+        return TWO_INERTIAS.replace("sample_rate_Hz = 5000\n", f"sample_rate_Hz = 5000\noutputs = {groups}\n")
+
+    case = files.loads(with_outputs('["speed", "dampers"]'))
     assert case.simulate["outputs"] == ["speed", "dampers"] and round_trip(case, tmp_path) == case
     res = case.run()
     assert res.outputs == ("speed", "dampers")
     full = case.run(outputs=ht.OUTPUTS)                  # an argument replaces the file's groups
     assert full.outputs == ht.OUTPUTS
     np.testing.assert_array_equal(res.speed("gearbox"), full.speed("gearbox"))
-    sc = files.loads(SCENARIO_TEXT + 'outputs = ["speed"]\n')
+    sc = files.loads(COMBINED_DRIVE + 'outputs = ["speed"]\n')
     assert sc.run().outputs == ("speed",)
     with pytest.raises(ht.ModelError, match=r"simulate.outputs\[1\] must be a non-empty string"):
-        files.loads(CLI_MODEL + 'outputs = ["speed", 3]\n')
+        files.loads(with_outputs('["speed", 3]'))
     with pytest.raises(ht.ModelError, match='"sped" is not an output group'):
-        files.loads(CLI_MODEL + 'outputs = ["sped"]\n').run()
-
-
-CLI_MODEL = """
-[model]
-nodes = [{name = "engine", inertia_kgm2 = 0.2}, {name = "gearbox", inertia_kgm2 = 0.05}]
-[[model.dampers]]
-input = "engine"
-output = "gearbox"
-preset = "conventional"
-[[model.sources]]
-node = "engine"
-kind = "harmonic"
-mean = 50.0
-amplitudes = [80.0]
-omegas = [314.159]
-[initial]
-engine = {speed_rpm = 1500}
-gearbox = {speed_rpm = 1500}
-[simulate]
-t_end_s = 0.05
-sample_rate_Hz = 2000
-"""
-
-SCENARIO_TEXT = """
-[scenario]
-kind = "combined_drive"
-t_end = 0.1
-window = 0.05
-[simulate]
-sample_rate_Hz = 1000
-"""
+        files.loads(with_outputs('["sped"]')).run()
 
 
 # --- units --------------------------------------------------------------------------------------
