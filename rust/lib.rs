@@ -42,6 +42,24 @@ macro_rules! at_constant_size {
     };
 }
 
+/// Kernels on plain slices for the short vectors of a driveline's forces and an integrator's
+/// steps, where nalgebra's generic iteration costs more than the arithmetic; each forms its
+/// entries exactly as the nalgebra operation it stands for.
+pub(crate) mod slices {
+    /// a·b summed in index order (as nalgebra's dot for fewer than 8 entries).
+    pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+        a.iter().zip(b).fold(0.0, |s, (x, y)| s + x * y)
+    }
+
+    /// y += a·x, each entry a·x + y as nalgebra's `axpy` with β = 1 forms it (`a·x·1 + 1·y`,
+    /// both products by one exact).
+    pub(crate) fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
+        for (yi, &xi) in y.iter_mut().zip(x) {
+            *yi = a * xi + *yi;
+        }
+    }
+}
+
 pub mod analysis;
 pub mod driveline;
 pub mod error;

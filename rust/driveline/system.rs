@@ -9,6 +9,7 @@ use std::sync::Arc;
 use nalgebra::{DMatrix, DVector};
 
 use crate::driveline::damper::DamperLaw;
+use crate::slices::{axpy, dot};
 use crate::sources::{Interp, NodeState, TorqueSource};
 use crate::output::torque::ElementTorques;
 
@@ -179,20 +180,6 @@ impl ModeOps {
     fn new(stuck: Vec<usize>, accel: DMatrix<f64>, multiplier: DMatrix<f64>, projection: DMatrix<f64>, dependent: Option<DMatrix<f64>>) -> Self {
         let accel_sparse = Sparse::new(&accel);
         ModeOps { stuck, accel, multiplier, projection, dependent, accel_sparse }
-    }
-}
-
-/// a·b summed in index order (as nalgebra's dot for fewer than 8 entries), on plain slices:
-/// the generic view arithmetic costs more than the products on these short vectors.
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).fold(0.0, |s, (x, y)| s + x * y)
-}
-
-/// y += a·x on plain slices, each entry a·x + y as nalgebra's `axpy` with β = 1 forms it
-/// (`a·x + 1·y`, and 1·y is y), without its generic iteration.
-fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
-    for (yi, &xi) in y.iter_mut().zip(x) {
-        *yi = a * xi + *yi;
     }
 }
 

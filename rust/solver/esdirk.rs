@@ -63,13 +63,9 @@ pub fn error_norm(e: &DVector<f64>, scale: &DVector<f64>) -> f64 {
     (e.as_slice().iter().zip(scale.as_slice()).map(|(x, s)| (x / s) * (x / s)).sum::<f64>() / n).sqrt()
 }
 
-/// y += a·x, each entry a·x + y as nalgebra's `axpy` with β = 1 forms it (`a·x·1 + 1·y`, and
-/// both products by 1 are exact), on the plain slices: the steps' vectors are short, and the
-/// generic iteration cost more than the arithmetic.
+/// y += a·x on the vectors' slices (`slices::axpy`).
 fn axpy(y: &mut DVector<f64>, a: f64, x: &DVector<f64>) {
-    for (yi, &xi) in y.as_mut_slice().iter_mut().zip(x.as_slice()) {
-        *yi = a * xi + *yi;
-    }
+    crate::slices::axpy(a, x.as_slice(), y.as_mut_slice());
 }
 
 pub struct StepResult {
