@@ -172,7 +172,7 @@ pub struct ModeOps {
     pub multiplier: DMatrix<f64>,
     pub projection: DMatrix<f64>,
     pub dependent: Option<DMatrix<f64>>,
-    /// `accel`'s nonzero entries, for the right-hand side's accelerations.
+    /// `accel`'s nonzero entries, for the accelerations of the right-hand side and the samples.
     accel_sparse: Sparse,
 }
 
@@ -180,6 +180,12 @@ impl ModeOps {
     fn new(stuck: Vec<usize>, accel: DMatrix<f64>, multiplier: DMatrix<f64>, projection: DMatrix<f64>, dependent: Option<DMatrix<f64>>) -> Self {
         let accel_sparse = Sparse::new(&accel);
         ModeOps { stuck, accel, multiplier, projection, dependent, accel_sparse }
+    }
+
+    /// a = accel·f over accel's nonzero entries: the dense product's values but for the sign
+    /// of a zero sum, which the node accelerations (T·a, summed from +0) do not see.
+    pub(crate) fn accel_into(&self, f: &[f64], a: &mut [f64]) {
+        self.accel_sparse.mul(f, a);
     }
 }
 
@@ -712,7 +718,7 @@ impl System {
         let n = self.n();
         self.forces_kept(t, y, mode, &mut work.f, &mut work.scratch, &mut [], &mut work.states);
         dy.as_mut_slice()[..n].copy_from_slice(&y.as_slice()[n..2 * n]);
-        ops.accel_sparse.mul(work.f.as_slice(), &mut dy.as_mut_slice()[n..2 * n]);
+        ops.accel_into(work.f.as_slice(), &mut dy.as_mut_slice()[n..2 * n]);
         for (i, s) in self.sources.iter().enumerate() {
             let k = s.source.n_states();
             if k > 0 {

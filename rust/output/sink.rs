@@ -80,7 +80,6 @@ pub(crate) struct Outputs {
     reduced_accel: DVector<f64>,
     /// The stuck couplings' torques.
     stuck_tau: DVector<f64>,
-    accel_map: AccelMap,
     forces: DVector<f64>,
     scratch: DVector<f64>,
 }
@@ -102,7 +101,6 @@ impl Outputs {
             each_source: vec![0.0; sys.sources.len()],
             reduced_accel: DVector::zeros(n),
             stuck_tau: DVector::zeros(0),
-            accel_map: AccelMap::default(),
             forces: DVector::zeros(n),
             scratch: DVector::zeros(n),
         }
@@ -141,7 +139,7 @@ impl Outputs {
             sys.forces_and_sources_into(s.t, s.y, s.mode, &mut self.forces, &mut self.scratch, &mut self.each_source);
         }
         if c.accel {
-            self.accel_map.mul(s.ops, self.forces.as_slice(), self.reduced_accel.as_mut_slice());
+            s.ops.accel_into(self.forces.as_slice(), self.reduced_accel.as_mut_slice());
             sys.nodes_into(self.reduced_accel.as_slice(), self.accel.as_mut_slice());
         }
         if stuck {
@@ -214,42 +212,6 @@ impl Outputs {
 /// x = 0, at a constant length: a few stores, not a call to memset.
 pub(crate) fn clear(x: &mut [f64]) {
     at_constant_size!(x.len(), |m| x[..m].fill(0.0));
-}
-
-/// A mode's accelerations a = accel·f over `accel`'s nonzero entries (column by column, each
-/// sum from +0), taken again only when the stuck set changes: `System::mode_ops` forms accel
-/// from the stuck set alone. Skipping the zero entries changes a sum only in the sign of a
-/// zero result (finite forces), which the node accelerations (T·a over T's nonzero entries,
-/// summed from +0) do not see: they are the dense product's bit for bit.
-#[derive(Default)]
-struct AccelMap {
-    /// The stuck set the entries are of (None: not yet taken).
-    stuck: Option<Vec<usize>>,
-    /// (row, column, value) in column order.
-    entries: Vec<(usize, usize, f64)>,
-}
-
-impl AccelMap {
-    fn mul(&mut self, ops: &ModeOps, f: &[f64], out: &mut [f64]) {
-        // Element by element: the slices' == is a call to memcmp, dearer at these lengths.
-        let same = self.stuck.as_ref().is_some_and(|k| k.len() == ops.stuck.len() && k.iter().zip(&ops.stuck).all(|(a, b)| a == b));
-        if !same {
-            let a = &ops.accel;
-            self.entries.clear();
-            for j in 0..a.ncols() {
-                for i in 0..a.nrows() {
-                    if a[(i, j)] != 0.0 {
-                        self.entries.push((i, j, a[(i, j)]));
-                    }
-                }
-            }
-            self.stuck = Some(ops.stuck.clone());
-        }
-        clear(out);
-        for &(i, j, a) in &self.entries {
-            out[i] += f[j] * a;
-        }
-    }
 }
 
 /// The energy ledger at a sample: kinetic, potential, source work, viscous and friction
@@ -460,8 +422,8 @@ mod tests {
         assert_eq!((&torques.torque, torques.speed.len(), torques.energy.kinetic.len()), (&full.torque, 0, 0));
     }
 
-    /// The node accelerations over the nonzero entries of accel, taken again at each change of
-    /// the stuck set (and back), are those of the dense product accel·f bit for bit.
+    /// The node accelerations over the nonzero entries of each mode's accel, through changes of
+    /// the stuck set and back, are those of the dense product accel·f bit for bit.
     #[test]
     fn sample_accelerations_follow_the_stuck_set_bit_for_bit() {
         use crate::driveline::system::{Mode, Play, Slip};
